@@ -235,16 +235,22 @@ def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True):
     t_loop = time.perf_counter()
     pair_evals = 0
     substeps = 0
+    split = dict(sph_s=0.0, contact_s=0.0, structure_s=0.0)  # stepping time by side
     try:
         while st.t < cfg.time.end * (1 - 1e-12) and (cfg.time.max_steps == 0 or st.step < cfg.time.max_steps):
             dt = cfg.time.dt or min(solver.stable_dt(), dt_ref)
             dt = min(dt, cfg.time.end - st.t)
             n_sub = max(1, math.ceil(dt / target.stable_dt() * (1 - 1e-12)))  # the stiffer side subcycles
+            c0 = time.perf_counter()
             solver.drift(dt)
+            c1 = time.perf_counter()
             if n_sub == 1:
                 target.predict(dt)  # both sides at t + dt before the contact: impulses match exactly
+            c2 = time.perf_counter()
             res = contact()
+            c3 = time.perf_counter()
             solver.kick(dt, res.particle_force)
+            c4 = time.perf_counter()
             if n_sub == 1:
                 target.correct(dt, res.node_force)
                 substeps += 1
@@ -255,6 +261,10 @@ def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True):
                     target.advance(h, res.node_force)
                     left -= h
                     substeps += 1
+            c5 = time.perf_counter()
+            split["sph_s"] += (c1 - c0) + (c4 - c3)
+            split["contact_s"] += c3 - c2
+            split["structure_s"] += (c2 - c1) + (c5 - c4)
             pair_evals += solver.pairs
             f_wall = res.node_force.sum(axis=0)
             worst["balance"] = max(worst["balance"], float(np.abs(res.particle_force.sum(axis=0) + f_wall).max()))
@@ -302,7 +312,7 @@ def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True):
                        springback_time_s=sb.relax.time)
     summary = summarise(cfg, raw, hist, peaks, info, st, solver, impulse, n_hat, first_contact, worst)
     summary.update(status=status, message=message, pair_evaluations=pair_evals, target_steps=substeps,
-                   compile_time_s=compile_s, stepping_time_s=stepping_s,
+                   compile_time_s=compile_s, stepping_time_s=stepping_s, time_split_s=split,
                    wall_time_s=time.perf_counter() - t_start,
                    particle_steps_per_s=st.n * st.step / stepping_s if stepping_s > 0 else float("nan"),
                    contact_thickness_m=d0, **relaxed)
