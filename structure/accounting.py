@@ -5,7 +5,7 @@ ch. 6):
 
     kinetic_J + internal_J + dissipated_J = external_work_J
 
-    kinetic_J       = 1/2 v.M v
+    kinetic_J       = 1/2 v.M v            (M_s with selective mass scaling)
     internal_J      = 1/2 u.K u + sum_c (c.energy() - c.dissipation())          (STORED energy)
     dissipated_J    = damping_work_J + stiffness_damping_work_J + contributor_dissipation_J
                       + removed_kinetic_J + losses_J
@@ -81,14 +81,18 @@ class MassEnergyAccount:
             i = un[np.argmin(new[un] + tol)]
             raise ValueError(f"remove_mass.masses: node {i} would have {new[i]:.3g} kg, "
                              "expected at most its mass removed")
+        sms = getattr(self, "mass_scaling", None)
+        ke0 = self.kinetic_energy() if sms is not None else 0.0
         ke = 0.5 * float(dm @ (self.v[nodes] ** 2).sum(axis=1))
-        self.removed_kinetic += ke
         empty = un[new[un] <= tol]
         new[empty] = 0.0
         self.node_mass[un] = new[un]
         dofs = (3 * un[:, None] + np.arange(3)).ravel()
         self.mass[dofs] = np.repeat(self.node_mass[un], 3)
         self._set_minv(dofs)
+        if sms is not None:      # the exact drop of 1/2 v.M_s v (columns couple the nodes)
+            ke = ke0 - self.kinetic_energy()
+        self.removed_kinetic += ke
         self._dt_stable = None
         if len(empty):
             self.freeze_nodes(empty)
@@ -103,10 +107,13 @@ class MassEnergyAccount:
                              f"{self.n_nodes}")
         dofs = (3 * nodes[:, None] + np.arange(3)).ravel()
         ke = 0.5 * float(self.mass[dofs] @ (self._v[dofs] ** 2))
-        self.removed_kinetic += ke
+        ke0 = self.kinetic_energy() if getattr(self, "mass_scaling", None) is not None else None
         self._v[dofs] = 0.0
         self.free[dofs] = 0.0
         self._set_minv(dofs)
+        if ke0 is not None:
+            ke = ke0 - self.kinetic_energy()
+        self.removed_kinetic += ke
         self._dt_stable = None
         return ke
 
@@ -116,6 +123,13 @@ class MassEnergyAccount:
         self.minv[dofs] = np.where(live, self.free[dofs] / np.where(live, m, 1.0), 0.0)
 
     # -- energy account -----------------------------------------------------------------
+    def kinetic_energy(self) -> float:
+        """1/2 v.M v [J] (the selectively scaled M_s when ``mass_scaling`` is on)."""
+        sms = getattr(self, "mass_scaling", None)
+        if sms is None:
+            return 0.5 * float(self.mass @ (self._v * self._v))
+        return sms.kinetic_energy(self._v, self.node_mass, self.free)
+
     def _stored_K(self, u) -> float:
         return 0.5 * float(u @ (self.K @ u))
 
@@ -124,7 +138,7 @@ class MassEnergyAccount:
         dissipated_J, external_work_J, internal_work_J, damping_work_J (mass damping), and the
         parts of dissipated_J: stiffness_damping_work_J, contributor_dissipation_J,
         removed_kinetic_J, losses_J."""
-        ke = 0.5 * float(self.mass @ (self._v * self._v))
+        ke = self.kinetic_energy()
         ek = self._stored_K(self._u)
         diss = sum(float(c.dissipation()) if hasattr(c, "dissipation") else 0.0
                    for c in self.contributors)

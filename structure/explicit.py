@@ -19,6 +19,10 @@ Energy account and mass changes (``remove_mass``, ``freeze_nodes``, ``add_energy
 external_work_J. Rayleigh beta acts on the linear K only (not on contributors); alpha acts on all
 the mass.
 
+Thin solid plates: ``scale_mass(beta)`` turns on selective mass scaling (``mass_scaling.py``):
+the mass of the through-thickness relative motion grows by (1 + beta), the translation keeps its
+lumped mass, so the step the thickness limits grows by up to sqrt(1 + beta).
+
 Units: SI. Node arrays are (n_nodes, 3); ``x = X + u``.
 """
 from __future__ import annotations
@@ -133,6 +137,7 @@ class Structure(MassEnergyAccount):
         self.minv = free / self.mass
         self.contributors: list[ForceContributor] = []
         self._after_step, self._losses = [], []
+        self.mass_scaling = None
         self.reset()
 
     # -- state ------------------------------------------------------------------------
@@ -142,6 +147,7 @@ class Structure(MassEnergyAccount):
         self._v = np.zeros(3 * n)
         self._fint = np.zeros(3 * n)
         self._fext = np.zeros(3 * n)
+        self._acc = np.zeros(3 * n)
         self.time = 0.0
         self._dt_stable = None
         self._pending = None             # dt of a predict() awaiting its correct()
@@ -178,6 +184,23 @@ class Structure(MassEnergyAccount):
         self.contributors.append(c)
         self._dt_stable = None
 
+    def scale_mass(self, beta: float, axis=(0.0, 0.0, 1.0), tol: float | None = None):
+        """Selective mass scaling of the through-thickness modes (``mass_scaling.py``) with
+        ratio ``beta`` over the node columns along ``axis``. A component fixed at any node of
+        a column is then fixed at all of its nodes (a clamp holds the whole thickness).
+        Returns the ``SelectiveMassScaling``."""
+        from .mass_scaling import SelectiveMassScaling
+        self._no_pending("scale_mass")
+        sms = SelectiveMassScaling(self.X, beta, axis, tol)
+        self.free = sms.clamp_columns(self.free)
+        self._u *= self.free
+        self._v *= self.free
+        live = self.mass > 0
+        self.minv = np.where(live, self.free / np.where(live, self.mass, 1.0), 0.0)
+        self.mass_scaling = sms if beta > 0 else None
+        self._dt_stable = None
+        return sms
+
     def add_after_step(self, hook) -> None:
         """Call ``hook()`` (no arguments) at the end of every ``step`` and ``correct``, e.g.
         ``Erosion.update``; hooks run in the order they were added."""
@@ -191,19 +214,35 @@ class Structure(MassEnergyAccount):
         ``invalidate_stable_dt`` (or a mass change); ``inf`` with no stiffness at all."""
         if self._dt_stable is None:
             dt, w = math.inf, 0.0
+            sms = self.mass_scaling
+            K, others, stretch = self.K, self.contributors, 1.0
+            if sms is not None:   # one Lanczos over K + the contributors' linearised K, M_s
+                lin = [c for c in self.contributors if hasattr(c, "linearised_stiffness")]
+                for c in lin:
+                    K = K + c.linearised_stiffness()
+                    stretch = min(stretch, c.stretch_factor())
+                others = [c for c in self.contributors if c not in lin]
             live = self.mass > 0
             s = np.zeros_like(self.mass)
             s[live] = 1.0 / np.sqrt(self.mass[live])
             sf = s * self.free
-            v0 = np.random.default_rng(0).random(self.K.shape[0]) * self.free
-            if self.K.nnz and np.any(self.K.data) and np.any(sf * (self.K @ (sf * v0))):
-                A = LinearOperator(self.K.shape, dtype=float, matvec=lambda y: sf * (
-                    self.K @ (sf * np.ravel(y))))
+            if sms is None:
+                def op(y):
+                    return sf * (K @ (sf * np.ravel(y)))
+            else:
+                nm, fr = self.node_mass, self.free
+
+                def op(y):
+                    z = sf * (K @ (sf * sms.inverse_sqrt(np.ravel(y), nm, fr)))
+                    return sms.inverse_sqrt(z, nm, fr)
+            v0 = np.random.default_rng(0).random(K.shape[0]) * self.free
+            if K.nnz and np.any(K.data) and np.any(op(v0)):
+                A = LinearOperator(K.shape, dtype=float, matvec=op)
                 lam = eigsh(A, k=1, which="LA", tol=1e-4, return_eigenvectors=False, v0=v0)[0]
                 w = math.sqrt(max(lam, 1e-300))
                 xi = self.damping.alpha / (2 * w) + self.damping.beta * w / 2
-                dt = 2.0 / w * (math.sqrt(1 + xi * xi) - xi)
-            for c in self.contributors:
+                dt = 2.0 / w * (math.sqrt(1 + xi * xi) - xi) * stretch
+            for c in others:
                 dt = min(dt, c.stable_dt())
             self._dt_stable = self.safety * dt
             self.omega_max = w if w > 0 else (2.0 / dt if math.isfinite(dt) else 0.0)
@@ -260,10 +299,34 @@ class Structure(MassEnergyAccount):
         self._update_internal_force(dt)
         if self.damping.beta != 0.0:
             self._wK += 0.5 * dt * float((self._fK_prev + self._fK) @ self._v)
-        kernels.corrector(self._v, self._fext, self._fint, self.minv, self.free,
-                          self.damping.alpha, dt, self.mass, self.work, wext)
+        sms, alpha = self.mass_scaling, self.damping.alpha
+        if sms is None:
+            kernels.corrector(self._v, self._fext, self._fint, self.minv, self.free,
+                              alpha, dt, self.mass, self.work, wext)
+        else:
+            if alpha != 0.0:     # mass-damping work alpha v.M_s v dt
+                self.work[2] += 2.0 * alpha * dt * self.kinetic_energy()
+            kernels.corrector_acc(self._v, self._acceleration(), self._fext, self._fint,
+                                  self.free, alpha, dt, self.work, wext)
         for hook in self._after_step:
             hook()
+
+    def _acceleration(self):
+        """M_s^-1 (f_ext - f_int) into the buffer (selective mass scaling on)."""
+        a = self._acc
+        np.subtract(self._fext, self._fint, out=a)
+        a *= self.minv
+        self.mass_scaling.blend(a, self.node_mass, self.free)
+        return a
+
+    def _predictor(self, dt, wext):
+        if self.mass_scaling is None:
+            kernels.predictor(self._u, self._v, self._fext, self._fint, self.minv, self.free,
+                              self.damping.alpha, dt, self.work, wext)
+        else:
+            kernels.predictor_acc(self._u, self._v, self._acceleration(), self._fext,
+                                  self._fint, self.free, self.damping.alpha, dt, self.work,
+                                  wext)
 
     def step(self, dt: float, f_ext: np.ndarray | None = None) -> None:
         """Advance by dt [s] under external nodal forces f_ext (n_nodes, 3) [N], held over
@@ -271,8 +334,7 @@ class Structure(MassEnergyAccount):
         self._no_pending("step")
         self._check_dt(dt)
         self._set_fext(f_ext)
-        kernels.predictor(self._u, self._v, self._fext, self._fint, self.minv, self.free,
-                          self.damping.alpha, dt, self.work, 1.0)
+        self._predictor(dt, 1.0)
         self.time += dt
         self._new_force_and_kick(dt, 0.0)
 
@@ -282,8 +344,7 @@ class Structure(MassEnergyAccount):
         ``time`` are then at t + dt, ``v`` at the half step."""
         self._no_pending("predict")
         self._check_dt(dt)
-        kernels.predictor(self._u, self._v, self._fext, self._fint, self.minv, self.free,
-                          self.damping.alpha, dt, self.work, 0.5)
+        self._predictor(dt, 0.5)
         self.time += dt
         self._pending = dt
 

@@ -197,6 +197,7 @@ class LargeDeformation:
         self.dissipation_column = DISSIPATION_COLUMN.get(type(material).__name__)
         self.plastic_strain_column = PLASTIC_STRAIN_COLUMN.get(type(material).__name__)
         self._dt0 = None
+        self._K0 = None
 
     # -- ForceContributor ---------------------------------------------------------------
     def add_force(self, u, v, dt, f_int) -> None:
@@ -255,16 +256,22 @@ class LargeDeformation:
         """Reference volume of the live elements [m^3]."""
         return float(self.w.sum(axis=1)[self.alive == 1].sum())
 
-    def reference_stable_dt(self) -> float:
-        """2 / omega_max of the region linearised at the reference state [s] (cached)."""
-        if self._dt0 is None:
+    def linearised_stiffness(self):
+        """Small-strain stiffness of the region at the reference state (the material's initial
+        G and K), global (3 n_nodes square) CSR, cached."""
+        if self._K0 is None:
             G, K = initial_moduli(self.material)
             E = 9.0 * K * G / (3.0 * K + G)
             nu = (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
-            mat = ElasticMaterial(E, nu, float(self.material.rho), "linearised")
-            d = self.structure.disc
-            Kr = d.stiffness(self.elements, mat)
-            m = np.repeat(d.lumped_mass(self.elements, mat.rho), 3)
+            self._lin = mat = ElasticMaterial(E, nu, float(self.material.rho), "linearised")
+            self._K0 = self.structure.disc.stiffness(self.elements, mat).tocsr()
+        return self._K0
+
+    def reference_stable_dt(self) -> float:
+        """2 / omega_max of the region linearised at the reference state [s] (cached)."""
+        if self._dt0 is None:
+            Kr = self.linearised_stiffness()
+            m = np.repeat(self.structure.disc.lumped_mass(self.elements, self._lin.rho), 3)
             used = m > 0
             s = np.zeros_like(m)
             s[used] = 1.0 / np.sqrt(m[used])
@@ -274,14 +281,19 @@ class LargeDeformation:
             self._dt0 = 2.0 / math.sqrt(lam)
         return self._dt0
 
-    def current_stable_dt(self) -> float:
-        """Reference step times the smallest principal stretch of the live points [s]."""
-        dt0 = self.reference_stable_dt()
+    def stretch_factor(self) -> float:
+        """Smallest principal stretch of the live points, at most 1 (compressed elements are
+        shorter: the step shrinks with it); 1 with no live point."""
         live = np.repeat(self.alive.astype(bool), self.n_qp)
         if not live.any():
+            return 1.0
+        return min(1.0, float(np.linalg.svd(self.F[live], compute_uv=False).min()))
+
+    def current_stable_dt(self) -> float:
+        """Reference step times the smallest principal stretch of the live points [s]."""
+        if not self.alive.any():
             return math.inf
-        s = np.linalg.svd(self.F[live], compute_uv=False)
-        return dt0 * min(1.0, float(s.min()))
+        return self.reference_stable_dt() * self.stretch_factor()
 
 
 def hypoelastic(material: ElasticMaterial):

@@ -56,8 +56,7 @@ class SpringbackResult:
 
 
 def _kinetic(structure) -> float:
-    v = structure.v.ravel()
-    return 0.5 * float(structure.mass @ (v * v))
+    return structure.kinetic_energy()
 
 
 def relax(structure, method: str = "kinetic", alpha: float | None = None, dt: float | None = None,
