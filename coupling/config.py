@@ -41,10 +41,15 @@ class ProjectileConfig:
     numerics: Numerics
     angle_deg: float = 90.0
     standoff: float = 0.0
+    aim: list = field(default_factory=lambda: [0.0, 0.0])
 
     def __post_init__(self):
-        _check("projectile.velocity", isinstance(self.velocity, (int, float)) and self.velocity > 0,
-               self.velocity, "m/s", "a positive impact speed")
+        _check("projectile.velocity", isinstance(self.velocity, (int, float)) and 0 < self.velocity <= 1000,
+               self.velocity, "m/s", "a positive impact speed in m/s up to 1000 (bird strike: 50-300 m/s; "
+               "km/h or mm/s given?)")
+        _check("projectile.aim", len(self.aim) == 2 and all(isinstance(a, (int, float)) for a in self.aim),
+               self.aim, "m", "[a, b], the aim point's offset from the target's impact point along its "
+               "tangent and the second in-plane axis")
         _check("projectile.angle_deg", 0 < self.angle_deg <= 90, self.angle_deg, "deg",
                "an angle between trajectory and target in (0, 90]")
         _check("projectile.standoff", self.standoff >= 0, self.standoff, "m", "a distance >= 0")
@@ -68,7 +73,16 @@ class TargetConfig:
     ``interval`` [s] (the [Zhou2019] DIC strip). ``springback_face``: after the impact the
     structure relaxes (kinetic damping, [Delsart2017]'s relaxation phase) and the residual
     deflection of that face along ``springback_direction`` is read on two lines through its
-    largest value."""
+    largest value.
+
+    ``fixed`` entries: a group name (all components) or {group, components = "xyz" subset}.
+    ``reactions.*.group`` may be a list of groups (their reactions add up, e.g. all the bolts
+    and the frame support of [Delsart2017]: the load sensors' sum). ``bolts`` {k_normal [N/m],
+    k_shear [N/m]}: a spring to ground per mesh group ``bolt_<i>`` (a bolt's shear compliance,
+    [Delsart2017]); history column ``bolt_shear_elongation_max_m``, the largest in-plane
+    displacement of a bolt patch. ``mass_scaling`` (dimensionless beta >= 0, 0: off):
+    selective mass scaling of the through-thickness modes of thin plates along
+    ``mass_scaling_axis`` (``structure/mass_scaling.py``)."""
     kind: str = "rigid_wall"
     size: float = 0.5
     segment: float = 0.01
@@ -88,6 +102,9 @@ class TargetConfig:
     fields: dict = field(default_factory=dict)
     springback_face: str = ""
     springback_direction: list = field(default_factory=lambda: [0.0, 0.0, -1.0])
+    bolts: dict = field(default_factory=dict)
+    mass_scaling: float = 0.0
+    mass_scaling_axis: list = field(default_factory=lambda: [0.0, 0.0, 1.0])
 
     def __post_init__(self):
         _check("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",
@@ -101,6 +118,16 @@ class TargetConfig:
             for name, unit in (("joint_stiffness", "Pa/m"), ("rayleigh_alpha", "1/s"), ("rayleigh_beta", "s")):
                 v = getattr(self, name)
                 _check(f"target.{name}", v >= 0, v, unit, "a value >= 0")
+            _check("target.mass_scaling", self.mass_scaling >= 0, self.mass_scaling, "(dimensionless)",
+                   "a value >= 0 (0: off)")
+            if self.bolts:
+                ok = set(self.bolts) == {"k_normal", "k_shear"} and all(
+                    isinstance(v, (int, float)) and v >= 0 for v in self.bolts.values())
+                _check("target.bolts", ok, self.bolts, "N/m", "a table with k_normal and k_shear >= 0")
+            for f in self.fixed:
+                ok = isinstance(f, str) or (isinstance(f, dict) and set(f) <= {"group", "components"}
+                                            and "group" in f)
+                _check("target.fixed", ok, f, "", "a group name or a table {group, components}")
             for table, key in (("strain_gauges", "at"), ("probes", "at"), ("reactions", "group")):
                 for col, spec in getattr(self, table).items():
                     ok = isinstance(spec, dict) and set(spec) == {key, "direction"} and len(spec["direction"]) == 3
@@ -147,7 +174,10 @@ class TimeConfig:
         _check("time.dt", self.dt >= 0, self.dt, "s", "a step >= 0 (0: automatic)")
         _check("time.max_steps", self.max_steps >= 0 and int(self.max_steps) == self.max_steps,
                self.max_steps, "", "a whole number >= 0")
-        _check("time.output_interval", self.output_interval > 0, self.output_interval, "s", "a positive interval")
+        _check("time.end", self.end <= 1.0, self.end, "s", "an end time in s up to 1 (an impact lasts "
+               "milliseconds; ms given?)")
+        _check("time.output_interval", 0 < self.output_interval <= self.end, self.output_interval, "s",
+               "a positive interval up to time.end")
         _check("time.vtk_interval", self.vtk_interval >= 0, self.vtk_interval, "s", "an interval >= 0")
 
 
@@ -220,7 +250,7 @@ def case_from_dict(raw: dict) -> CaseConfig:
         raise ValueError("projectile: missing section")
     sub = {k: p.pop(k, {}) for k in ("eos", "strength", "numerics")}
     geo_names = {f.name for f in dataclasses.fields(BirdGeometry)}
-    allowed = geo_names | {"velocity", "angle_deg", "standoff", "eos", "strength", "numerics"}
+    allowed = geo_names | {"velocity", "angle_deg", "standoff", "aim", "eos", "strength", "numerics"}
     unknown = sorted(set(raw["projectile"]) - allowed)
     if unknown:
         raise ValueError(f"projectile.{unknown[0]}: unknown key (expected one of {sorted(allowed)})")

@@ -5,9 +5,12 @@ the contact reads their current positions x = X + u and velocities, and the noda
 go to the structure's ``step`` as external forces, equal and opposite to those on the particles.
 Sensors (history columns, SI units in their names) read the structure: strain gauges (normal
 strain along a direction at a point or named gauge), displacement probes (displacement along a
-direction) and reaction sums over a support group (load cells).
+direction), reaction sums over support groups (load cells, bolts) and the largest in-plane
+(shear) displacement of the bolt patches.
 """
 from __future__ import annotations
+
+import fnmatch
 
 import numpy as np
 
@@ -25,7 +28,7 @@ class StructureTarget:
     moves = True
 
     def __init__(self, structure, face="impact_face", gauges=None, probes=None, reactions=None,
-                 gauge_forces=None, erosion=None):
+                 gauge_forces=None, erosion=None, bolts=()):
         self.structure = s = structure
         try:
             quads = s.surface(face)
@@ -55,11 +58,27 @@ class StructureTarget:
         self._gauges = {k: s.strain_operator(p, d) for k, (p, d) in (gauges or {}).items()}
         self._probes = {k: (s.disc.interpolation(s._point(p))[:2], np.asarray(d, float) / np.linalg.norm(d))
                         for k, (p, d) in (probes or {}).items()}
-        self._reactions = {k: (g, np.asarray(d, float) / np.linalg.norm(d)) for k, (g, d) in (reactions or {}).items()}
+        self._reactions = {k: (self._groups(g), np.asarray(d, float) / np.linalg.norm(d))
+                           for k, (g, d) in (reactions or {}).items()}
+        for groups, _ in self._reactions.values():
+            for g in groups:
+                s.reaction(g)                                   # a missing group fails here
+        self._bolts = [s.surface_nodes(g) for g in bolts]
         self._gauge_forces = dict(gauge_forces or {})
         self.columns = (list(self._gauges) + list(self._gauge_forces) + list(self._probes)
-                        + list(self._reactions))
+                        + list(self._reactions) + (["bolt_shear_elongation_max_m"] if self._bolts else []))
         self._f = np.zeros((s.n_nodes, 3))
+
+    def _groups(self, names):
+        """Group names, with shell-style patterns ('bolt_*') expanded over the mesh's groups."""
+        out = []
+        for pat in [names] if isinstance(names, str) else names:
+            hit = sorted(fnmatch.filter(self.structure.mesh.group_names(), pat)) if any(
+                c in pat for c in "*?[") else [pat]
+            if not hit:
+                raise ValueError(f"target.reactions: group pattern {pat!r} matches no group of the mesh")
+            out += hit
+        return out
 
     def refresh_surface(self):
         """After an erosion: the impact face without the eroded elements' faces, plus the faces
@@ -120,10 +139,20 @@ class StructureTarget:
         d = np.asarray(spec["direction"], float)
         return X[inside], s.u[nodes[inside]] @ (d / np.linalg.norm(d))
 
-    def springback(self, face, direction):
-        """The relaxation phase after the impact (``structure.springback``, kinetic damping)."""
+    def springback(self, face, direction, relax_beta=1000.0):
+        """The relaxation phase after the impact (``structure.springback``, kinetic damping). A
+        mass-scaled plate relaxes from rest with its through-thickness mass scaled by
+        ``relax_beta`` (the static state it converges to does not depend on the mass, the step
+        it allows does); the kinetic energy it had is booked as removed by the damping."""
         from structure.springback import springback
-        return springback(self.structure, face, direction)
+        s = self.structure
+        if s.mass_scaling is not None and relax_beta > s.mass_scaling.beta:
+            ke = s.kinetic_energy()
+            s.set_state(v=np.zeros_like(s.v))
+            s.add_energy_loss(lambda: ke)
+            s.mass_scaling.beta = float(relax_beta)
+            s.invalidate_stable_dt()
+        return springback(s, face, direction)
 
     def vtk(self):
         """(points, cells, point data) of the structure's mesh for ParaView: the hexahedra's corner
@@ -146,6 +175,10 @@ class StructureTarget:
             out[k] = factor * out[gauge]
         for k, ((nodes, N), d) in self._probes.items():
             out[k] = float((N @ s.u[nodes]) @ d)
-        for k, (group, d) in self._reactions.items():
-            out[k] = float(s.reaction(group) @ d)
+        for k, (groups, d) in self._reactions.items():
+            out[k] = float(sum(s.reaction(g) for g in groups) @ d)
+        if self._bolts:
+            n = self.normal
+            slip = [np.linalg.norm((lambda m: m - (m @ n) * n)(s.u[nodes].mean(axis=0))) for nodes in self._bolts]
+            out["bolt_shear_elongation_max_m"] = float(max(slip))
         return out

@@ -51,7 +51,7 @@ def build_target(cfg: CaseConfig):
         return RigidWall(t.size, t.segment, t.sensor_radius)
     import meshes
     from structure import large_deformation
-    from structure.boundary import Fixed, Rayleigh
+    from structure.boundary import Fixed, Rayleigh, Spring
     from structure.erosion import Erosion
     from structure.polycarbonate import PlasticKinematic
     from structure.targets import JOINT_STIFFNESS_RIGID, default_materials, default_ties
@@ -62,9 +62,17 @@ def build_target(cfg: CaseConfig):
     chosen = {r: material(r, spec) for r, spec in t.materials.items()}
     linear = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)})
     mats = linear | {r: m for r, m in chosen.items() if not isinstance(m, str)}
-    s, nonlinear = large_deformation.build(mesh, mats, fixed=[Fixed(g) for g in t.fixed],
+    fixed = [Fixed(f) if isinstance(f, str) else Fixed(f["group"], f.get("components", "xyz")) for f in t.fixed]
+    bolts = sorted((g for g in mesh.surfaces if g.startswith("bolt_") and g[5:].isdigit()),
+                   key=lambda g: int(g[5:])) if t.bolts else []
+    if t.bolts and not bolts:
+        raise ValueError(f"target.bolts: mesh '{t.mesh}' has no bolt_<i> groups, expected a mesh with bolt patches")
+    springs = [Spring(g, t.bolts["k_normal"], t.bolts["k_shear"]) for g in bolts]
+    s, nonlinear = large_deformation.build(mesh, mats, fixed=fixed, springs=springs,
                                            ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
                                            damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta))
+    if t.mass_scaling > 0:
+        s.scale_mass(t.mass_scaling, t.mass_scaling_axis)
     failing = [r for r, c in nonlinear.items() if isinstance(c.material, PlasticKinematic)]
     if len(failing) > 1:
         raise ValueError(f"target.materials: erosion in one region at a time, got {failing}")
@@ -74,7 +82,7 @@ def build_target(cfg: CaseConfig):
                            probes={k: (v["at"], v["direction"]) for k, v in t.probes.items()},
                            reactions={k: (v["group"], v["direction"]) for k, v in t.reactions.items()},
                            gauge_forces={k: (v["gauge"], v["factor"]) for k, v in t.gauge_forces.items()},
-                           erosion=erosion)
+                           erosion=erosion, bolts=bolts)
 
 
 def frame(target, angle_deg):
@@ -89,13 +97,34 @@ def frame(target, angle_deg):
     return d, np.column_stack([b1, np.cross(b3, b1), b3])
 
 
-def place_bird(points, target, angle_deg, clearance):
+def aim_point(target, aim):
+    """The point the bird is aimed at [m]: the target's impact point moved by ``aim`` = (a, b) in
+    its plane; a one-line error when it is off the impact face (the bird would miss)."""
+    n, t1 = target.normal, target.tangent
+    p = target.centre + aim[0] * t1 + aim[1] * np.cross(n, t1)
+    if aim[0] or aim[1]:
+        tri = target.nodes[target.tris]                      # (n, 3, 3)
+        e1, e2, r = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p - tri[:, 0]
+        # barycentric coordinates of p projected along n onto each triangle
+        d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+        rr = r - np.outer(r @ n, n)
+        d20, d21 = (rr * e1).sum(1), (rr * e2).sum(1)
+        den = d00 * d11 - d01 * d01
+        v, w = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+        if not np.any((v >= -1e-9) & (w >= -1e-9) & (v + w <= 1 + 1e-9)):
+            raise ValueError(f"projectile.aim = {list(aim)} m: the trajectory misses the target's impact "
+                             "face, expected an aim point on it (offsets from its impact point)")
+    return p
+
+
+def place_bird(points, target, angle_deg, clearance, aim=(0.0, 0.0)):
     """Rotate local bird points (nose at the origin, flying -z) onto the trajectory through the
-    target centre, and move them back along it until the nearest particle is ``clearance`` off
-    the target plane."""
+    aim point, and move them back along it until the nearest particle is ``clearance`` off the
+    target plane."""
     d, rot = frame(target, angle_deg)
-    x = points @ rot.T + target.centre
-    gap = (x - target.centre) @ target.normal
+    p = aim_point(target, aim)
+    x = points @ rot.T + p
+    gap = (x - p) @ target.normal
     return x - (clearance - gap.min()) / math.sin(math.radians(angle_deg)) * d
 
 
@@ -108,7 +137,7 @@ def build_bird(cfg: CaseConfig, target):
     if clearance <= d0:
         raise ValueError(f"projectile.standoff = {p.standoff} m: particles would start inside the target "
                          f"(expected more than the contact thickness {d0:.4g} m)")
-    x = place_bird(pts, target, p.angle_deg, clearance)
+    x = place_bird(pts, target, p.angle_deg, clearance, p.aim)
     n = len(x)
     v = np.tile(p.velocity * frame(target, p.angle_deg)[0], (n, 1))
     state = ParticleState(x=x, v=v, m=np.full(n, info["particle_mass_kg"]),

@@ -42,6 +42,9 @@ def _flat_target(name, length, width, layers, size, holes=(), hole_diameter=0.01
     for k, v in (("length", length), ("width", width), ("size", size)):
         if not v > 0:
             raise ValueError(f"{name}.{k} = {v} m: expected a positive length")
+    if size > min(length, width) / 2:
+        raise ValueError(f"{name}.size = {size} m: expected an element size in m below half the "
+                         f"plate's {min(length, width)} m (mm given?)")
     for lname, t in layers:
         if not t > 0:
             raise ValueError(f"{name}.{lname} thickness = {t} m: expected a positive value")
@@ -199,21 +202,26 @@ def bolted_plate(length: float = 0.230, width: float = 0.230, thickness: float =
                  free_span: tuple[float, float] | None = (0.150, 0.150),
                  holes: list[tuple[float, float]] | str | None = "zhou2019",
                  hole_diameter: float = 0.010, size: float = 0.010,
-                 preset: str = "zhou2019") -> TargetMesh:
+                 preset: str = "zhou2019",
+                 bolts: list[tuple[float, float]] | str | None = None) -> TargetMesh:
     """2024-T3 plate bolted at its border. ``preset='zhou2019'``: 230 x 230 x 1 mm, twelve
     10 mm holes (*assumed* 3 per side on a line 20 mm in), 150 x 150 mm free span between
-    15 mm frames. ``preset='delsart2017'``: 920 x 620 mm, bolts every 60 mm (*assumed* 20 mm
-    in, 6 mm holes), free span *assumed* 40 mm in from the edge. ``holes`` is the hole
-    pattern: a list of (x, y) centres [m], 'zhou2019', 'delsart2017' or None."""
+    15 mm frames. ``preset='delsart2017'``: 920 x 620 mm, bolts every 60 mm (*assumed* on a
+    line 20 mm in) as springs on bolt patches (no holes: ``bolts='delsart2017'``), free span
+    *assumed* 40 mm in from the edge, 30 mm elements. ``holes`` is the hole pattern: a list of
+    (x, y) centres [m], 'zhou2019', 'delsart2017' or None. ``bolts``: bolt centres (a list,
+    'delsart2017' or None) whose patch, the back-face quad nearest each centre, becomes the
+    surface group ``bolt_<i>`` (and ``bolts``, all of them) for a spring (``boundary.Spring``)."""
     if preset == "delsart2017":
         length, width = (0.920, 0.620) if (length, width) == (0.230, 0.230) else (length,
                                                                                    width)
         if holes == "zhou2019":
-            holes = "delsart2017"
+            holes = None
+            bolts = "delsart2017" if bolts is None else bolts
         if free_span == (0.150, 0.150):
             free_span = (length - 0.08, width - 0.08)
         hole_diameter = 0.006 if hole_diameter == 0.010 else hole_diameter
-        size = 0.02 if size == 0.010 else size
+        size = 0.03 if size == 0.010 else size
     elif preset != "zhou2019":
         raise ValueError(f"bolted_plate.preset = '{preset}': expected 'zhou2019' or "
                          "'delsart2017'")
@@ -221,11 +229,33 @@ def bolted_plate(length: float = 0.230, width: float = 0.230, thickness: float =
         holes = perimeter_holes(length, width, 0.020, per_side=3)
     elif holes == "delsart2017":
         holes = perimeter_holes(length, width, 0.020, pitch=0.060)
+    if bolts == "delsart2017":
+        bolts = perimeter_holes(length, width, 0.020, pitch=0.060)
     ref = "[Delsart2017]" if preset == "delsart2017" else "[Zhou2019]"
-    return _flat_target("bolted_plate", length, width, [("plate", thickness)], size,
-                        holes or (), hole_diameter, free_span,
-                        gauges={"centre_back": (0.0, 0.0, 0.0)},
-                        info=dict(reference=ref, material={"plate": "al2024_t3"}))
+    m = _flat_target("bolted_plate", length, width, [("plate", thickness)], size,
+                     holes or (), hole_diameter, free_span,
+                     gauges={"centre_back": (0.0, 0.0, 0.0)},
+                     info=dict(reference=ref, material={"plate": "al2024_t3"},
+                               bolts=[tuple(b) for b in bolts or ()]))
+    if bolts:
+        add_bolt_patches(m, bolts)
+    return m
+
+
+def add_bolt_patches(mesh: TargetMesh, centres) -> None:
+    """Surface groups ``bolt_<i>`` (1-based): the back-face (z = 0) quad whose centroid is
+    nearest each bolt centre (x, y) [m]; ``bolts``: all of them."""
+    z = mesh.points[:, 2]
+    faces = np.vstack([mesh.surface(g) for g in ("back_face", "clamped_back")
+                       if g in mesh.surfaces])
+    faces = faces[np.all(np.abs(z[faces]) < 1e-9, axis=1)]
+    cen = mesh.points[faces].mean(axis=1)[:, :2]
+    chosen = []
+    for i, (x, y) in enumerate(centres, 1):
+        k = int(np.argmin(np.hypot(cen[:, 0] - x, cen[:, 1] - y)))
+        mesh.surfaces[f"bolt_{i}"] = faces[k:k + 1]
+        chosen.append(k)
+    mesh.surfaces["bolts"] = faces[sorted(set(chosen))]
 
 
 def laminate(length: float = 0.230, width: float = 0.230, glass_front: float = 2.2e-3,

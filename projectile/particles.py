@@ -53,6 +53,14 @@ class BirdGeometry:
         if self.count > 0 and self.spacing > 0:
             raise ValueError("projectile.count / projectile.spacing: expected exactly one of a positive "
                              f"particle count or a positive spacing [m] (got {self.count}, {self.spacing})")
+        if not 100.0 <= self.density <= 5000.0:
+            raise ValueError(f"projectile.density = {self.density!r} kg/m^3: expected a bird-substitute "
+                             "density in kg/m^3 (100 to 5000; gelatine 950-1090), not g/cm^3")
+        implied = self.mass / shape_volume(self.shape, self.diameter, self.length)
+        if not 1 / 3 <= implied / self.density <= 3:
+            raise ValueError(f"projectile.mass = {self.mass!r} kg: with diameter {self.diameter} m and length "
+                             f"{self.length} m it implies {implied:.3g} kg/m^3 against density {self.density} "
+                             "kg/m^3, expected consistent SI units (kg, m, kg/m^3; grams or mm given?)")
         if self.shape == "capsule" and self.fit == "scale" and self.length < self.diameter:
             raise ValueError(f"projectile.length = {self.length} m: a capsule needs length >= diameter")
 

@@ -439,12 +439,17 @@ class Structure(MassEnergyAccount):
     def reaction(self, name: str) -> np.ndarray:
         """Force (3,) [N] the structure applies on a support: a spring/bolt group, a tie
         ('slave->master': the force the slave side applies on the master), or a fixed group
-        (f_ext - f_int summed over its nodes)."""
+        (f_ext - f_int summed over its nodes' fixed DOFs; with mass scaling over the nodes of
+        their columns, which the clamp holds too)."""
         if name in self._readers:
             G, D = self._readers[name]
             return (D @ (G @ self._u)).reshape(-1, 3).sum(axis=0)
         nodes = self.surface_nodes(name)
-        return (self._fext - self._fint).reshape(-1, 3)[nodes].sum(axis=0)
+        if self.mass_scaling is not None:       # the clamp holds the group's whole columns
+            sms = self.mass_scaling
+            nodes = np.nonzero(np.isin(sms.column_of, sms.column_of[nodes]))[0]
+        held = (1.0 - self.free) * (self._fext - self._fint)     # fixed DOFs only
+        return held.reshape(-1, 3)[nodes].sum(axis=0)
 
     def quadrature_data(self, region: str):
         """dN/dX (nel, nqp, nne, 3), detJ*w (nel, nqp), connectivity (nel, nne) of a region."""

@@ -30,6 +30,14 @@ def error_of(capsys, *argv):
     (["time.dt=1e-3"], "time.dt = 0.001 s: above the stable step"),
     (["projectile.eos.kind=ideal_gas"], "projectile.eos.kind = 'ideal_gas': expected one of"),
     (["contact.penalty=2"], "contact.penalty = 2.0 (dimensionless): expected a value in (0, 0.5]"),
+    # incompatible units
+    (["projectile.mass=357"], "projectile.mass = 357.0 kg: with diameter 0.0565 m and length 0.16 m it implies"),
+    (["projectile.diameter=56.5"], "projectile.mass = 0.357 kg: with diameter 56.5 m"),
+    (["projectile.density=1.01"], "projectile.density = 1.01 kg/m^3: expected a bird-substitute density"),
+    (["projectile.velocity=540000"], "projectile.velocity = 540000 m/s: expected a positive impact speed in m/s"),
+    (["time.end=4"], "time.end = 4.0 s: expected an end time in s up to 1"),
+    # aimed away from the target: the trajectory misses the 0.5 m wall
+    (["projectile.aim=[0.4, 0.0]"], "projectile.aim = [0.4, 0.0] m: the trajectory misses the target's impact face"),
 ])
 def test_one_line_errors(capsys, tmp_path, sets, expect):
     args = [CASE, "--out", str(tmp_path)]
@@ -95,6 +103,11 @@ def test_particle_lost_to_infinity_stops_the_solver():
     (["target.materials.plate.preset='nope'"], "target.materials.plate.preset = 'nope': not a preset of johnson_cook"),
     (["target.impact_face='front'"], "target.impact_face = 'front': mesh group 'front': not a surface"),
     (["target.kind='lego'"], "target.kind = 'lego'"),
+    (["target.mesh_params.size=10"], "bolted_plate.size = 10 m: expected an element size in m below half"),
+    (["target.mass_scaling=-1"], "target.mass_scaling = -1.0 (dimensionless): expected a value >= 0"),
+    (["target.bolts={k_normal=1e8}"], "target.bolts = {'k_normal': 100000000.0} N/m: expected a table with"),
+    (["target.reactions.f_N={group='nut_*', direction=[0, 0, 1]}"], "target.reactions: group pattern 'nut_*' matches no group"),
+    (["projectile.aim=[0.0, 0.2]"], "projectile.aim = [0.0, 0.2] m: the trajectory misses"),
 ])
 def test_structure_target_errors(capsys, tmp_path, sets, expect):
     args = ["zhou2019_plate_gelatine_122ms", "--out", str(tmp_path)]
