@@ -280,9 +280,13 @@ def laminate(length: float = 0.230, width: float = 0.230, glass_front: float = 2
 
 def polycarbonate_plate(length: float = 0.500, width: float = 0.500, thickness: float = 4e-3,
                         screws_per_side: int = 10, inset: float = 0.020,
-                        hole_diameter: float = 0.006, size: float = 0.0125) -> TargetMesh:
+                        hole_diameter: float = 0.006, size: float = 0.0125,
+                        holes: bool = True) -> TargetMesh:
     """Polycarbonate plate [Cwiklak2024]: 500 x 500 x 4 mm held by 40 screws (10 per side);
-    screw line ``inset`` from the edge and hole diameter are *assumed*."""
+    screw line ``inset`` from the edge and hole diameter are *assumed*. ``holes=False``: no
+    holes (no refinement around them); each screw is the patch ``bolt_<i>`` under it
+    (``add_bolt_patches``) to fix or spring."""
+    want_holes = holes
     a = length / 2 - inset
     s = np.linspace(-a, a, screws_per_side)
     holes = ([(x, -a) for x in s[:-1]] + [(a, y) for y in s[:-1]] +
@@ -295,11 +299,15 @@ def polycarbonate_plate(length: float = 0.500, width: float = 0.500, thickness: 
         s = -a + step * (np.arange(screws_per_side) + 0.5)
         holes = ([(x, -a) for x in s] + [(a, y) for y in s] + [(x, a) for x in s] +
                  [(-a, y) for y in s])
-    return _flat_target("polycarbonate_plate", length, width, [("plate", thickness)], size,
-                        holes, hole_diameter, None,
-                        gauges={"centre_back": (0.0, 0.0, 0.0)},
-                        info=dict(reference="[Cwiklak2024]",
-                                  material={"plate": "polycarbonate"}))
+    screws, holes = (holes, []) if not want_holes else (holes, holes)
+    m = _flat_target("polycarbonate_plate", length, width, [("plate", thickness)], size,
+                     holes, hole_diameter, None,
+                     gauges={"centre_back": (0.0, 0.0, 0.0)},
+                     info=dict(reference="[Cwiklak2024]", material={"plate": "polycarbonate"},
+                               bolts=[] if want_holes else [tuple(b) for b in screws]))
+    if not want_holes and screws:
+        add_bolt_patches(m, screws)
+    return m
 
 
 def rigid_plate(shape: str = "square", length: float = 0.5, thickness: float = 0.1,
