@@ -82,7 +82,9 @@ class TargetConfig:
     [Delsart2017]); history column ``bolt_shear_elongation_max_m``, the largest in-plane
     displacement of a bolt patch. ``mass_scaling`` (dimensionless beta >= 0, 0: off):
     selective mass scaling of the through-thickness modes of thin plates along
-    ``mass_scaling_axis`` (``structure/mass_scaling.py``)."""
+    ``mass_scaling_axis`` (``structure/mass_scaling.py``), ``mass_scaling_columns`` "flat" (a
+    plate normal to the axis) or "radial" (a tube wall about it), over the nodes of
+    ``mass_scaling_region`` (default: all)."""
     kind: str = "rigid_wall"
     size: float = 0.5
     segment: float = 0.01
@@ -105,6 +107,8 @@ class TargetConfig:
     bolts: dict = field(default_factory=dict)
     mass_scaling: float = 0.0
     mass_scaling_axis: list = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    mass_scaling_region: str = ""
+    mass_scaling_columns: str = "flat"
 
     def __post_init__(self):
         _check("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",
@@ -120,6 +124,8 @@ class TargetConfig:
                 _check(f"target.{name}", v >= 0, v, unit, "a value >= 0")
             _check("target.mass_scaling", self.mass_scaling >= 0, self.mass_scaling, "(dimensionless)",
                    "a value >= 0 (0: off)")
+            _check("target.mass_scaling_columns", self.mass_scaling_columns in ("flat", "radial"),
+                   self.mass_scaling_columns, "", "'flat' or 'radial'")
             if self.bolts:
                 ok = set(self.bolts) == {"k_normal", "k_shear"} and all(
                     isinstance(v, (int, float)) and v >= 0 for v in self.bolts.values())

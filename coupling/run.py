@@ -72,7 +72,8 @@ def build_target(cfg: CaseConfig):
                                            ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
                                            damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta))
     if t.mass_scaling > 0:
-        s.scale_mass(t.mass_scaling, t.mass_scaling_axis)
+        s.scale_mass(t.mass_scaling, t.mass_scaling_axis, radial=t.mass_scaling_columns == "radial",
+                     region=t.mass_scaling_region or None)
     failing = [r for r, c in nonlinear.items() if isinstance(c.material, PlasticKinematic)]
     if len(failing) > 1:
         raise ValueError(f"target.materials: erosion in one region at a time, got {failing}")

@@ -57,7 +57,7 @@ class BirdGeometry:
             raise ValueError(f"projectile.density = {self.density!r} kg/m^3: expected a bird-substitute "
                              "density in kg/m^3 (100 to 5000; gelatine 950-1090), not g/cm^3")
         implied = self.mass / shape_volume(self.shape, self.diameter, self.length)
-        if not 1 / 3 <= implied / self.density <= 3:
+        if self.shape != "sphere" and not 1 / 3 <= implied / self.density <= 3:  # a sphere: d from m
             raise ValueError(f"projectile.mass = {self.mass!r} kg: with diameter {self.diameter} m and length "
                              f"{self.length} m it implies {implied:.3g} kg/m^3 against density {self.density} "
                              "kg/m^3, expected consistent SI units (kg, m, kg/m^3; grams or mm given?)")

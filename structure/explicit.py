@@ -184,14 +184,18 @@ class Structure(MassEnergyAccount):
         self.contributors.append(c)
         self._dt_stable = None
 
-    def scale_mass(self, beta: float, axis=(0.0, 0.0, 1.0), tol: float | None = None):
+    def scale_mass(self, beta: float, axis=(0.0, 0.0, 1.0), tol: float | None = None,
+                   components: str = "xyz", radial: bool = False, region: str | None = None):
         """Selective mass scaling of the through-thickness modes (``mass_scaling.py``) with
-        ratio ``beta`` over the node columns along ``axis``. A component fixed at any node of
+        ratio ``beta`` over the node columns along ``axis`` (of the displacement ``components``,
+        ``radial`` columns through a tube wall, only the nodes of ``region`` if given; see
+        ``SelectiveMassScaling``). A component fixed at any node of
         a column is then fixed at all of its nodes (a clamp holds the whole thickness).
         Returns the ``SelectiveMassScaling``."""
         from .mass_scaling import SelectiveMassScaling
         self._no_pending("scale_mass")
-        sms = SelectiveMassScaling(self.X, beta, axis, tol)
+        nodes = None if region is None else self.surface_nodes(region)
+        sms = SelectiveMassScaling(self.X, beta, axis, tol, components, radial, nodes)
         self.free = sms.clamp_columns(self.free)
         self._u *= self.free
         self._v *= self.free

@@ -36,8 +36,12 @@ import numpy as np
 from numba import njit
 
 
-def columns(X, axis=(0.0, 0.0, 1.0), tol: float | None = None):
-    """(start, nodes): CSR lists of the node columns through the thickness along ``axis``."""
+def columns(X, axis=(0.0, 0.0, 1.0), tol: float | None = None, radial: bool = False,
+            nodes=None):
+    """(start, nodes): CSR lists of the node columns through the thickness. Flat (default):
+    the nodes sharing their position in the plane normal to ``axis``; ``radial``: the nodes
+    sharing angle and axial position about the line through the origin along ``axis`` (a
+    tube's wall). Only ``nodes`` (default all) are grouped; the others are columns of one."""
     X = np.asarray(X, float)
     a = np.asarray(axis, float)
     if a.shape != (3,) or not np.linalg.norm(a) > 0:
@@ -45,8 +49,20 @@ def columns(X, axis=(0.0, 0.0, 1.0), tol: float | None = None):
     a = a / np.linalg.norm(a)
     span = float(np.ptp(X, axis=0).max()) or 1.0
     tol = 1e-7 * span if tol is None else tol
-    p = X - np.outer(X @ a, a)                      # in-plane position
-    key = np.round(p / tol).astype(np.int64)
+    z = X @ a
+    p = X - np.outer(z, a)                          # in-plane (radial) position
+    if radial:
+        e1 = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        theta = np.arctan2(p @ np.cross(a, e1), p @ e1)
+        key = np.column_stack([np.round(theta * span / tol), np.round(z / tol)])
+    else:
+        key = np.round(p / tol)
+    key = np.column_stack([key.astype(np.int64), np.zeros(len(X), np.int64)])
+    if nodes is not None:
+        alone = np.ones(len(X), dtype=bool)
+        alone[np.asarray(nodes, dtype=np.int64)] = False
+        key[alone, -1] = 1 + np.arange(int(alone.sum()))   # distinct: columns of one
     _, inv = np.unique(key, axis=0, return_inverse=True)
     inv = inv.ravel()
     order = np.argsort(inv, kind="stable")
@@ -131,31 +147,51 @@ def inverse_sqrt(y, start, nodes, mass, free, beta, out):
 class SelectiveMassScaling:
     """Selective mass scaling with ratio ``beta`` (>= 0, the added relative mass; the
     through-thickness frequencies fall by sqrt(1 + beta)) over the node columns of ``X``
-    through the thickness direction ``axis``."""
+    through the thickness direction ``axis``, for the global displacement ``components``
+    (subset of 'xyz'; 'z' alone scales only the thickness stretch of a plate in x-y and keeps
+    its rotary inertia, for a smaller gain in step); ``radial`` columns through a tube's wall
+    about ``axis``; ``nodes``: only these are grouped (e.g. one region's)."""
 
-    def __init__(self, X, beta: float, axis=(0.0, 0.0, 1.0), tol: float | None = None):
+    def __init__(self, X, beta: float, axis=(0.0, 0.0, 1.0), tol: float | None = None,
+                 components: str = "xyz", radial: bool = False, nodes=None):
+        if not components or set(components) - set("xyz"):
+            raise ValueError(f"mass_scaling.components = '{components}': expected letters of "
+                             "'xyz'")
+        self.components = components
+        self._mask = np.array([c in components for c in "xyz"], dtype=float)
         if not (isinstance(beta, (int, float)) and math.isfinite(beta) and beta >= 0):
             raise ValueError(f"mass_scaling.beta = {beta} (dimensionless): expected a finite "
                              "value >= 0 (the added relative mass of the through-thickness "
                              "modes)")
         self.beta = float(beta)
         self.axis = tuple(float(a) for a in axis)
-        self.start, self.nodes = columns(X, axis, tol)
+        self.start, self.nodes = columns(X, axis, tol, radial, nodes)
         sizes = np.diff(self.start)
         self.n_columns = int((sizes > 1).sum())
         self.column_of = np.empty(len(self.nodes), dtype=np.int64)
         self.column_of[self.nodes] = np.repeat(np.arange(len(sizes)), sizes)
 
+    def _scaled(self, free):
+        """The free DOFs of the scaled components (the others keep their lumped mass)."""
+        if self.components == "xyz":
+            return free
+        return free * np.tile(self._mask, len(free) // 3)
+
     def blend(self, acc, node_mass, free):
-        blend(acc, self.start, self.nodes, node_mass, free, self.beta)
+        blend(acc, self.start, self.nodes, node_mass, self._scaled(free), self.beta)
 
     def kinetic_energy(self, v, node_mass, free) -> float:
-        return float(kinetic_energy(v, self.start, self.nodes, node_mass, free, self.beta))
+        fs = self._scaled(free)
+        ke = float(kinetic_energy(v, self.start, self.nodes, node_mass, fs, self.beta))
+        if fs is not free:
+            ke += 0.5 * float(np.repeat(node_mass, 3) @ ((free - fs) * v * v))
+        return ke
 
     def inverse_sqrt(self, y, node_mass, free) -> np.ndarray:
+        fs = self._scaled(free)
         out = np.empty_like(y)
-        inverse_sqrt(y, self.start, self.nodes, node_mass, free, self.beta, out)
-        return out
+        inverse_sqrt(y, self.start, self.nodes, node_mass, fs, self.beta, out)
+        return out if fs is free else out + y * (free - fs)
 
     def matrix(self, node_mass, free):
         """M_s as a sparse (3n, 3n) CSR matrix (for eigen-analysis and checks; the stepping
@@ -167,7 +203,7 @@ class SelectiveMassScaling:
             nd = self.nodes[self.start[c]:self.start[c + 1]]
             for k in range(3):
                 d = 3 * nd + k
-                d = d[free[d] > 0]
+                d = d[self._scaled(free)[d] > 0]
                 if len(d) < 2:
                     continue
                 m = node_mass[d // 3]

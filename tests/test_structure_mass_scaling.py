@@ -32,14 +32,15 @@ def plate_mesh():
     return meshes.bolted_plate(size=0.02)     # [Zhou2019] plate, 150 mm span, 1 mm, Hex2
 
 
-def scaled(mesh, beta=BETA):
+def scaled(mesh, beta=BETA, components="xyz"):
     s = Structure(mesh, {"plate": "al2024_t3"}, fixed=[Fixed("clamped")])
-    sms = s.scale_mass(beta)
+    sms = s.scale_mass(beta, components=components)
     return s, sms, sms.matrix(s.node_mass, s.free)
 
 
-def test_blend_is_the_inverse_and_energy_momentum_are_exact(plate_mesh):
-    s, sms, Ms = scaled(plate_mesh)
+@pytest.mark.parametrize("components", ["xyz", "z"])
+def test_blend_is_the_inverse_and_energy_momentum_are_exact(plate_mesh, components):
+    s, sms, Ms = scaled(plate_mesh, components=components)
     fd = np.nonzero(s.free)[0]
     rng = np.random.default_rng(3)
     f = rng.standard_normal(3 * s.n_nodes) * s.free
@@ -58,6 +59,12 @@ def test_blend_is_the_inverse_and_energy_momentum_are_exact(plate_mesh):
     clamped = np.unique(sms.column_of[s.surface_nodes("clamped")])
     assert not s.free.reshape(-1, 3)[np.isin(sms.column_of, clamped)].any()
     assert sms.n_columns > 0
+    # the operator of the stable step: B^-1/2 D^-1/2 M_s D^-1/2 B^-1/2 = I on the free DOFs
+    d = 1.0 / np.sqrt(s.mass)
+    y = v / np.linalg.norm(v)
+    z = sms.inverse_sqrt(d * (Ms @ (d * sms.inverse_sqrt(y, s.node_mass, s.free))),
+                         s.node_mass, s.free)
+    assert np.abs(z - y).max() < 1e-10
 
 
 def test_stable_step_and_fundamental_against_the_generalised_eigenproblem(plate_mesh):
@@ -108,3 +115,27 @@ def test_johnson_cook_pulse_response_matches_the_unscaled_plate(plate_mesh):
     assert dt1 > 3 * dt0
     assert dev < 0.02
     assert abs(err1) < 1e-3
+
+
+def test_radial_columns_through_a_tube_wall():
+    """[Pernas2020] tube (Hex1, one element through the 2 mm wall): radial columns of the tube's
+    nodes only (two each, same angle and axial position), the step grows, momentum is kept."""
+    from structure.targets import default_structure
+    s = default_structure(meshes.tube(length=0.5, n_circ=8, axial_size=0.05))
+    dt0 = s.stable_dt()
+    sms = s.scale_mass(8.0, radial=True, region="tube")
+    sizes = np.diff(sms.start)
+    tube = set(s.surface_nodes("tube"))
+    for c in np.nonzero(sizes > 1)[0]:
+        nd = sms.nodes[sms.start[c]:sms.start[c + 1]]
+        assert len(nd) == 2 and set(nd) <= tube
+        X = s.X[nd]
+        assert np.isclose(X[0, 2], X[1, 2])
+        assert np.isclose(X[0, 0] * X[1, 1] - X[0, 1] * X[1, 0], 0.0, atol=1e-12)
+    assert sms.n_columns == len(tube) // 2
+    f = np.random.default_rng(5).standard_normal(3 * s.n_nodes)
+    a = f * s.minv
+    sms.blend(a, s.node_mass, s.free)
+    assert np.allclose((s.mass * a).reshape(-1, 3).sum(0), f.reshape(-1, 3).sum(0), rtol=1e-10)
+    print(f"tube step {dt0:.3g} -> {s.stable_dt():.3g} s")
+    assert s.stable_dt() > 2 * dt0
