@@ -42,9 +42,9 @@ def _flat_target(name, length, width, layers, size, holes=(), hole_diameter=0.01
     for k, v in (("length", length), ("width", width), ("size", size)):
         if not v > 0:
             raise ValueError(f"{name}.{k} = {v} m: expected a positive length")
-    if size > min(length, width) / 2:
-        raise ValueError(f"{name}.size = {size} m: expected an element size in m below half the "
-                         f"plate's {min(length, width)} m (mm given?)")
+    if size > max(length, width):
+        raise ValueError(f"{name}.size = {size} m: expected an element size in m below the "
+                         f"plate's {max(length, width)} m (mm given?)")
     for lname, t in layers:
         if not t > 0:
             raise ValueError(f"{name}.{lname} thickness = {t} m: expected a positive value")

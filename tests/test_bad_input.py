@@ -103,7 +103,7 @@ def test_particle_lost_to_infinity_stops_the_solver():
     (["target.materials.plate.preset='nope'"], "target.materials.plate.preset = 'nope': not a preset of johnson_cook"),
     (["target.impact_face='front'"], "target.impact_face = 'front': mesh group 'front': not a surface"),
     (["target.kind='lego'"], "target.kind = 'lego'"),
-    (["target.mesh_params.size=10"], "bolted_plate.size = 10 m: expected an element size in m below half"),
+    (["target.mesh_params.size=10"], "bolted_plate.size = 10 m: expected an element size in m below the plate"),
     (["target.mass_scaling=-1"], "target.mass_scaling = -1.0 (dimensionless): expected a value >= 0"),
     (["target.bolts={k_normal=1e8}"], "target.bolts = {'k_normal': 100000000.0} N/m: expected a table with"),
     (["target.reactions.f_N={group='nut_*', direction=[0, 0, 1]}"], "target.reactions: group pattern 'nut_*' matches no group"),
