@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import dw_dr, w
+from .neighbours import row_range
 
 # record columns: what every neighbour needs fills the first 64-byte line, the deviatoric stress
 # (read only with a strength model) the second
@@ -59,7 +60,7 @@ def _add(buf, i, strength, drho, dif, ax, ay, az, de, l0, l1, l2, l3, l4, l5, l6
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _chunk(i0, i1, rec, pos, start, cc, nx, ny, nz, reach, h, kid, alpha, beta, eps_as, w_dp,
+def _chunk(i0, i1, rec, pos, start, dense, cc, nx, ny, nz, reach, h, kid, alpha, beta, eps_as, w_dp,
            strength, eta, buf):
     """Symmetric evaluation of every pair (i, j > i) with i in [i0, i1): the neighbour cells of
     higher index (half shell, 13 of 27, plus the own cell above i); i's and j's sums both go to
@@ -67,6 +68,10 @@ def _chunk(i0, i1, rec, pos, start, cc, nx, ny, nz, reach, h, kid, alpha, beta, 
     support2 = 4.0 * h * h
     eps2 = 0.01 * h * h
     count = 0
+    w2 = 2 * reach + 1
+    lo = np.empty(w2 * (reach + 1), np.int64)   # sliding windows [lo, hi) per neighbour row
+    hi = np.empty(w2 * (reach + 1), np.int64)
+    row_i = -1
     for i in range(i0, i1):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
@@ -77,13 +82,33 @@ def _chunk(i0, i1, rec, pos, start, cc, nx, ny, nz, reach, h, kid, alpha, beta, 
         ix, iy, iz = cc[i, 0], cc[i, 1], cc[i, 2]
         x0 = max(ix - reach, 0)
         x1 = min(ix + reach, nx - 1)
+        if not dense and iy + ny * iz != row_i:     # a new row of i: windows restart at its x0
+            row_i = iy + ny * iz
+            for kz in range(iz, min(iz + reach + 1, nz)):
+                for ky in range(max(iy - reach, 0), min(iy + reach + 1, ny)):
+                    k = (kz - iz) * w2 + ky - iy + reach
+                    lo[k], hi[k] = row_range(start, cc, ky + ny * kz, x0, x1)
         for kz in range(iz, min(iz + reach + 1, nz)):
             for ky in range(max(iy - reach, 0), min(iy + reach + 1, ny)):
                 if kz == iz and ky < iy:
                     continue
-                row = nx * (ky + ny * kz)
-                j0 = i + 1 if (kz == iz and ky == iy) else start[row + x0]
-                for j in range(j0, start[row + x1 + 1]):
+                if dense:
+                    row = nx * (ky + ny * kz)
+                    j0, j1 = start[row + x0], start[row + x1 + 1]
+                else:   # i moves along x within its row (sorted): each window slides forward
+                    k = (kz - iz) * w2 + ky - iy + reach
+                    end = start[ky + ny * kz + 1]
+                    j0 = lo[k]
+                    while j0 < end and cc[j0, 0] < x0:
+                        j0 += 1
+                    j1 = max(hi[k], j0)
+                    while j1 < end and cc[j1, 0] <= x1:
+                        j1 += 1
+                    lo[k] = j0
+                    hi[k] = j1
+                if kz == iz and ky == iy:
+                    j0 = i + 1
+                for j in range(j0, j1):
                     dx = xi - pos[j, 0]
                     dy = yi - pos[j, 1]
                     dz = zi - pos[j, 2]
@@ -171,7 +196,7 @@ def _chunk(i0, i1, rec, pos, start, cc, nx, ny, nz, reach, h, kid, alpha, beta, 
 
 
 @njit(parallel=True, fastmath=True, error_model="numpy", cache=True)
-def interact(rec, pos, start, cc, nx, ny, nz, reach, h, kid, alpha, beta, delta_hc0, eps_as, w_dp,
+def interact(rec, pos, start, dense, cc, nx, ny, nz, reach, h, kid, alpha, beta, delta_hc0, eps_as, w_dp,
              strength, eta, bufs, out):
     """Rates of all particles into ``out`` (n, OUT_WIDTH); ``bufs`` (n_workers, n, OUT_WIDTH + 1)
     holds one accumulation buffer per parallel worker. The particles are cut into 16 blocks per
@@ -186,7 +211,7 @@ def interact(rec, pos, start, cc, nx, ny, nz, reach, h, kid, alpha, beta, delta_
         bufs[t, :, :used] = 0.0
         bufs[t, :, OUT_WIDTH] = 0.0
         for b in range(t, nblock, nchunk):
-            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, start, cc, nx, ny, nz,
+            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, start, dense, cc, nx, ny, nz,
                                 reach, h, kid, alpha, beta, eps_as, w_dp, strength, eta, bufs[t])
     for i in prange(n):
         for k in range(used):

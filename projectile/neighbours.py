@@ -1,10 +1,14 @@
-"""Cell-list neighbour search with particles sorted by cell (counting sort).
+"""Cell-list neighbour search with particles sorted by cell.
 
-Cells have an edge of 2h / reach (the solver uses h, reach 2); cell index c = ix + nx (iy + ny iz).
-After sorting, the particles of a cell are contiguous and so are those of a row of cells along x,
-so a particle's (2 reach + 1)^3 neighbour cells are read as (2 reach + 1)^2 contiguous ranges
-(Ihmsen et al. 2011, "A parallel SPH implementation on multi-core CPUs", index sort); the
-symmetric pair loop reads only the half of them above the particle.
+Cells have an edge of 2h / reach (the solver uses h, reach 2); cell (ix, iy, iz) lies in row
+r = iy + ny iz of the grid. Particles are sorted by (row, ix), so those of a row are contiguous
+and ordered along x (Ihmsen et al. 2011, "A parallel SPH implementation on multi-core CPUs",
+index sort): a particle's (2 reach + 1)^3 neighbour cells are read as (2 reach + 1)^2 contiguous
+ranges, and the symmetric pair loop reads only the half of them above the particle. A compact
+grid stores every cell's offset (dense, nx ny nz + 1); once it has more than 16 cells per particle
+(a bird spread into a thin sheet a metre wide, splash far out: millions of empty cells, which
+would cost more than the pairs) only the rows' offsets are stored (ny nz + 1), and a row's range
+is found by a binary search on ix (``row_range``) and then slid along x as the particle moves.
 """
 import math
 
@@ -13,11 +17,13 @@ from numba import njit
 
 
 @njit(cache=True)
-def cell_sort(x, cell_size, max_cells):
-    """Sort order, cell start offsets and grid shape for positions ``x`` (n, 3).
+def cell_sort(x, cell_size, max_rows, dense_per_particle=16):
+    """Sort order, start offsets and grid shape for positions ``x`` (n, 3).
 
-    Returns (perm, cell_start (ncell + 1), cell coordinates of the sorted particles (n, 3),
-    nx, ny, nz, origin (3)); ``perm`` is empty when the grid would exceed ``max_cells``.
+    Returns (perm, start, cell coordinates of the sorted particles (n, 3), nx, ny, nz, origin (3),
+    dense). ``dense``: the grid has at most ``dense_per_particle`` n cells and ``start`` holds
+    the offset of every cell (nx ny nz + 1, counting sort); otherwise only the rows' offsets
+    (ny nz + 1). ``perm`` is empty when the grid would exceed ``max_rows`` rows.
     """
     n = x.shape[0]
     lo = np.empty(3)
@@ -32,29 +38,62 @@ def cell_sort(x, cell_size, max_cells):
     nx = int(math.floor((hi[0] - lo[0]) / cell_size)) + 1
     ny = int(math.floor((hi[1] - lo[1]) / cell_size)) + 1
     nz = int(math.floor((hi[2] - lo[2]) / cell_size)) + 1
-    ncell = nx * ny * nz
-    if ncell > max_cells:
-        return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, 3), np.int64), nx, ny, nz, lo)
-    cell = np.empty(n, np.int64)
+    nrow = ny * nz
+    if nrow > max_rows:
+        return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, 3), np.int64), nx, ny, nz,
+                lo, False)
+    dense = nx * nrow <= dense_per_particle * n
+    key = np.empty(n, np.int64)
     for i in range(n):
         ix = min(int((x[i, 0] - lo[0]) / cell_size), nx - 1)
         iy = min(int((x[i, 1] - lo[1]) / cell_size), ny - 1)
         iz = min(int((x[i, 2] - lo[2]) / cell_size), nz - 1)
-        cell[i] = ix + nx * (iy + ny * iz)
-    start = np.zeros(ncell + 1, np.int64)
-    for i in range(n):
-        start[cell[i] + 1] += 1
-    for c in range(ncell):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    perm = np.empty(n, np.int64)
-    for i in range(n):
-        perm[fill[cell[i]]] = i
-        fill[cell[i]] += 1
+        key[i] = ix + nx * (iy + ny * iz)
+    nbin = nx * nrow if dense else nrow
+    start = np.zeros(nbin + 1, np.int64)
+    if dense:                                       # counting sort by cell
+        for i in range(n):
+            start[key[i] + 1] += 1
+        for c in range(nbin):
+            start[c + 1] += start[c]
+        fill = start[:-1].copy()
+        perm = np.empty(n, np.int64)
+        for i in range(n):
+            perm[fill[key[i]]] = i
+            fill[key[i]] += 1
+    else:                                           # stable sort by (row, ix), rows' offsets
+        perm = np.argsort(key, kind="mergesort")
+        for i in range(n):
+            start[key[i] // nx + 1] += 1
+        for r in range(nrow):
+            start[r + 1] += start[r]
     cc = np.empty((n, 3), np.int64)
     for k in range(n):
-        c = cell[perm[k]]
-        cc[k, 0] = c % nx
-        cc[k, 1] = (c // nx) % ny
-        cc[k, 2] = c // (nx * ny)
-    return perm, start, cc, nx, ny, nz, lo
+        c = key[perm[k]]
+        r = c // nx
+        cc[k, 0] = c - r * nx
+        cc[k, 1] = r % ny
+        cc[k, 2] = r // ny
+    return perm, start, cc, nx, ny, nz, lo, dense
+
+
+@njit(cache=True, inline="always")
+def row_range(start, cc, row, x0, x1):
+    """[j0, j1): the sorted particles of row ``row`` whose cell ix lies in [x0, x1]."""
+    a, b = start[row], start[row + 1]
+    lo, hi = a, b
+    while lo < hi:                      # first ix >= x0
+        mid = (lo + hi) >> 1
+        if cc[mid, 0] < x0:
+            lo = mid + 1
+        else:
+            hi = mid
+    j0 = lo
+    hi = b
+    while lo < hi:                      # first ix > x1
+        mid = (lo + hi) >> 1
+        if cc[mid, 0] <= x1:
+            lo = mid + 1
+        else:
+            hi = mid
+    return j0, lo

@@ -25,7 +25,7 @@ from .neighbours import cell_sort
 from .state import ParticleState
 from .strength import FLUID, IEPH, update_deviatoric
 
-MAX_CELLS = 50_000_000
+MAX_ROWS = 50_000_000  # grid rows (ny nz) of the cell list
 
 
 class Divergence(RuntimeError):
@@ -154,15 +154,15 @@ class SPHSolver:
         """Sort by cell and compute a, drho/dt, de/dt and grad v at the current state."""
         st = self.state
         self.check()
-        perm, start, cc, nx, ny, nz, _ = cell_sort(st.x, self.cell, MAX_CELLS)
+        perm, start, cc, nx, ny, nz, _, dense = cell_sort(st.x, self.cell, MAX_ROWS)
         if len(perm) != st.n:
-            raise Divergence(f"particles spread over more than {MAX_CELLS} cells of {self.cell:.3g} m "
+            raise Divergence(f"particles spread over more than {MAX_ROWS} rows of cells of {self.cell:.3g} m "
                              f"at t = {st.t:.6g} s")
         st.permute(perm)
         pack(st.x, st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params,
              self.num.tension_cutoff, self.num.artificial_stress, self._rec, st.p, st.c)
         t0 = time.perf_counter()
-        self.pairs = interact(self._rec, st.x, start, cc, nx, ny, nz, self.reach, self.h, self.kid,
+        self.pairs = interact(self._rec, st.x, start, dense, cc, nx, ny, nz, self.reach, self.h, self.kid,
                               self.num.alpha, self.num.beta, self.num.delta * self.h * self.c0,
                               self.num.artificial_stress, self.w_dp, self.strength_id == IEPH,
                               self.strength_params[0] if self.strength_id == FLUID else 0.0,
