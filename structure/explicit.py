@@ -45,6 +45,8 @@ try:    # scipy's own CSR kernel (what K @ x runs), writing into a preallocated 
 except ImportError:     # pragma: no cover - private scipy module moved: numba fallback
     _csr_matvec = None
 
+_NO_ACC = np.empty(0)    # "no precomputed acceleration" for the step kernels
+
 
 class ForceContributor(Protocol):
     """An internal-force term (e.g. a nonlinear region, issue 4).
@@ -230,15 +232,13 @@ class Structure(MassEnergyAccount):
             s = np.zeros_like(self.mass)
             s[live] = 1.0 / np.sqrt(self.mass[live])
             sf = s * self.free
-            if sms is None:
-                def op(y):
-                    return sf * (K @ (sf * np.ravel(y)))
-            else:
-                nm, fr = self.node_mass, self.free
+            nm, fr = self.node_mass, self.free
 
-                def op(y):
-                    z = sf * (K @ (sf * sms.inverse_sqrt(np.ravel(y), nm, fr)))
-                    return sms.inverse_sqrt(z, nm, fr)
+            def sim(y):   # the similarity that makes M_s^-1 K symmetric (identity when lumped)
+                return y if sms is None else sms.inverse_sqrt(y, nm, fr)
+
+            def op(y):
+                return sim(sf * (K @ (sf * sim(np.ravel(y)))))
             v0 = np.random.default_rng(0).random(K.shape[0]) * self.free
             if K.nnz and np.any(K.data) and np.any(op(v0)):
                 A = LinearOperator(K.shape, dtype=float, matvec=op)
@@ -303,20 +303,19 @@ class Structure(MassEnergyAccount):
         self._update_internal_force(dt)
         if self.damping.beta != 0.0:
             self._wK += 0.5 * dt * float((self._fK_prev + self._fK) @ self._v)
-        sms, alpha = self.mass_scaling, self.damping.alpha
-        if sms is None:
-            kernels.corrector(self._v, self._fext, self._fint, self.minv, self.free,
-                              alpha, dt, self.mass, self.work, wext)
-        else:
-            if alpha != 0.0:     # mass-damping work alpha v.M_s v dt
-                self.work[2] += 2.0 * alpha * dt * self.kinetic_energy()
-            kernels.corrector_acc(self._v, self._acceleration(), self._fext, self._fint,
-                                  self.free, alpha, dt, self.work, wext)
+        alpha = self.damping.alpha
+        if self.mass_scaling is not None and alpha != 0.0:   # mass-damping work alpha v.M_s v dt
+            self.work[2] += 2.0 * alpha * dt * self.kinetic_energy()
+        kernels.corrector(self._v, self._fext, self._fint, self.minv, self.free, alpha, dt,
+                          self.mass, self.work, wext, self._acceleration())
         for hook in self._after_step:
             hook()
 
     def _acceleration(self):
-        """M_s^-1 (f_ext - f_int) into the buffer (selective mass scaling on)."""
+        """M_s^-1 (f_ext - f_int) into the buffer with selective mass scaling on; without it an
+        empty array (the kernels then use the lumped ``minv``)."""
+        if self.mass_scaling is None:
+            return _NO_ACC
         a = self._acc
         np.subtract(self._fext, self._fint, out=a)
         a *= self.minv
@@ -324,13 +323,8 @@ class Structure(MassEnergyAccount):
         return a
 
     def _predictor(self, dt, wext):
-        if self.mass_scaling is None:
-            kernels.predictor(self._u, self._v, self._fext, self._fint, self.minv, self.free,
-                              self.damping.alpha, dt, self.work, wext)
-        else:
-            kernels.predictor_acc(self._u, self._v, self._acceleration(), self._fext,
-                                  self._fint, self.free, self.damping.alpha, dt, self.work,
-                                  wext)
+        kernels.predictor(self._u, self._v, self._fext, self._fint, self.minv, self.free,
+                          self.damping.alpha, dt, self.work, wext, self._acceleration())
 
     def step(self, dt: float, f_ext: np.ndarray | None = None) -> None:
         """Advance by dt [s] under external nodal forces f_ext (n_nodes, 3) [N], held over

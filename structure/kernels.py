@@ -11,8 +11,9 @@ Works are accumulated with the trapezoidal rule: W_int += (f_int_n + f_int_{n+1}
 W_ext += (wp f_ext_kick1 + wc f_ext_kick2) . du with the weights (wp, wc) the caller gives:
 (1, 0) for a force held over the step (both kicks use the same f_ext, ``Structure.step``),
 (1/2, 1/2) for the two-phase step whose kicks use f_n and f_{n+1} (``predict``/``correct``).
-The ``*_acc`` variants take the acceleration M^-1 (f_ext - f_int) precomputed (a non-diagonal
-mass, ``mass_scaling.py``); the caller books the mass-damping work.
+With a non-diagonal mass (``mass_scaling.py``) the caller passes the acceleration
+acc = M^-1 (f_ext - f_int) it computed and books the mass-damping work itself; an empty ``acc``
+means the lumped M^-1 = ``minv``.
 """
 from __future__ import annotations
 
@@ -20,13 +21,15 @@ from numba import njit
 
 
 @njit(cache=True)
-def predictor(u, v, f_ext, f_int, minv, free, alpha, dt, work, wext=1.0):
+def predictor(u, v, f_ext, f_int, minv, free, alpha, dt, work, wext, acc):
     """First half kick and drift; work[0] += wext f_ext.du, work[1] += f_int.du / 2."""
+    scaled = acc.shape[0] > 0
     we = 0.0
     wi = 0.0
     h = 0.5 * dt
     for i in range(u.shape[0]):
-        vi = v[i] + h * (minv[i] * (f_ext[i] - f_int[i]) - alpha * free[i] * v[i])
+        ai = acc[i] if scaled else minv[i] * (f_ext[i] - f_int[i])
+        vi = v[i] + h * (ai - alpha * free[i] * v[i])
         du = dt * vi
         v[i] = vi
         u[i] += du
@@ -56,9 +59,10 @@ def csr_matvec_combined(indptr, indices, data, u, v, beta, out):
 
 
 @njit(cache=True)
-def corrector(v, f_ext, f_int, minv, free, alpha, dt, mass, work, wext=0.0):
+def corrector(v, f_ext, f_int, minv, free, alpha, dt, mass, work, wext, acc):
     """Second half kick; work[0] += wext f_ext.du, work[1] += f_int.du / 2,
-    work[2] += alpha m v^2 dt (mass damping), du = dt v_{n+1/2}."""
+    work[2] += alpha m v^2 dt (mass damping; lumped mass only, empty ``acc``), du = dt v_{n+1/2}."""
+    scaled = acc.shape[0] > 0
     h = 0.5 * dt
     we = 0.0
     wi = 0.0
@@ -67,42 +71,11 @@ def corrector(v, f_ext, f_int, minv, free, alpha, dt, mass, work, wext=0.0):
         vh = v[i]
         we += f_ext[i] * dt * vh
         wi += 0.5 * f_int[i] * dt * vh
-        wd += alpha * free[i] * mass[i] * vh * vh * dt
-        v[i] = vh + h * (minv[i] * (f_ext[i] - f_int[i]) - alpha * free[i] * vh)
+        ai = acc[i] if scaled else minv[i] * (f_ext[i] - f_int[i])
+        if not scaled:
+            wd += alpha * free[i] * mass[i] * vh * vh * dt
+        v[i] = vh + h * (ai - alpha * free[i] * vh)
     if wext != 0.0:
         work[0] += wext * we
     work[1] += wi
     work[2] += wd
-
-
-@njit(cache=True)
-def predictor_acc(u, v, acc, f_ext, f_int, free, alpha, dt, work, wext=1.0):
-    """``predictor`` with the acceleration acc = M^-1 (f_ext - f_int) given."""
-    we = 0.0
-    wi = 0.0
-    h = 0.5 * dt
-    for i in range(u.shape[0]):
-        vi = v[i] + h * (acc[i] - alpha * free[i] * v[i])
-        du = dt * vi
-        v[i] = vi
-        u[i] += du
-        we += f_ext[i] * du
-        wi += 0.5 * f_int[i] * du
-    work[0] += wext * we
-    work[1] += wi
-
-
-@njit(cache=True)
-def corrector_acc(v, acc, f_ext, f_int, free, alpha, dt, work, wext=0.0):
-    """``corrector`` with the acceleration given; the mass-damping work is the caller's."""
-    h = 0.5 * dt
-    we = 0.0
-    wi = 0.0
-    for i in range(v.shape[0]):
-        vh = v[i]
-        we += f_ext[i] * dt * vh
-        wi += 0.5 * f_int[i] * dt * vh
-        v[i] = vh + h * (acc[i] - alpha * free[i] * vh)
-    if wext != 0.0:
-        work[0] += wext * we
-    work[1] += wi

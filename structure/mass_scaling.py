@@ -164,7 +164,6 @@ class SelectiveMassScaling:
                              "value >= 0 (the added relative mass of the through-thickness "
                              "modes)")
         self.beta = float(beta)
-        self.axis = tuple(float(a) for a in axis)
         self.start, self.nodes = columns(X, axis, tol, radial, nodes)
         sizes = np.diff(self.start)
         self.n_columns = int((sizes > 1).sum())
@@ -197,13 +196,13 @@ class SelectiveMassScaling:
         """M_s as a sparse (3n, 3n) CSR matrix (for eigen-analysis and checks; the stepping
         never forms it)."""
         import scipy.sparse as sp
-        free = np.asarray(free, float)
+        scaled = self._scaled(np.asarray(free, float))
         rows, cols, vals = [], [], []
         for c in range(len(self.start) - 1):
             nd = self.nodes[self.start[c]:self.start[c + 1]]
             for k in range(3):
                 d = 3 * nd + k
-                d = d[self._scaled(free)[d] > 0]
+                d = d[scaled[d] > 0]
                 if len(d) < 2:
                     continue
                 m = node_mass[d // 3]

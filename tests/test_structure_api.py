@@ -2,7 +2,6 @@
 its refresh, the mass-change API, the energy account (kinetic + stored + dissipated = external
 work), after-step hooks (erosion during stepping), the parents of the contact sub-quads, and the
 two-phase predict/correct step with its trapezoidal impulse."""
-import numba
 import numpy as np
 import pytest
 from test_structure_nonlinear_element import box_mesh
@@ -19,12 +18,7 @@ from structure.springback import face_load, relax
 JC = JohnsonCook.aluminium_2024_t3()
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")

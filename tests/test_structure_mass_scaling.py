@@ -4,7 +4,6 @@ generalised eigenproblem, the clamped plate's fundamental and a Johnson-Cook pla
 response against the unscaled plate."""
 import math
 
-import numba
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -19,12 +18,7 @@ from structure.springback import face_load
 BETA = 24.0
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")

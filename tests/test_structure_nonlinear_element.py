@@ -2,7 +2,6 @@
 objectivity (rigid rotation gives no stress and no force), homogeneous stretch gives the
 material's stress times the current face area, internal energy of a hyperelastic element equals
 its stored energy, stable step against the element's own eigenvalue."""
-import numba
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -17,12 +16,7 @@ from structure.prony import Prony
 L = (1e-2, 2e-2, 3e-2)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def box_mesh(nx, ny, nz, lx, ly, lz):

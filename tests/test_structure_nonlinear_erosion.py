@@ -1,7 +1,6 @@
 """Element erosion (issue 4, sec. 2 last item, sec. 4): an eroded element removes exactly its
 mass from the dynamics and its faces from the contact surface; the kinetic energy it carried
 is booked as an erosion loss; a polycarbonate bar torn apart keeps its energy balance."""
-import numba
 import numpy as np
 import pytest
 from test_structure_nonlinear_element import box_mesh
@@ -13,12 +12,7 @@ from structure.polycarbonate import PlasticKinematic
 PC = PlasticKinematic.polycarbonate_cwiklak2024()
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def block(element, nx=3, ny=2):

@@ -7,7 +7,6 @@ planes, one Hex2 element through the thickness, built directly as a TargetMesh (
 """
 import math
 
-import numba
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spl
@@ -27,13 +26,7 @@ V0 = 180.0
 FIXED = [Fixed("clamped"), Fixed("sym_x", "x"), Fixed("sym_y", "y")]
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """Small models: threads only add overhead (and stall on a loaded machine)."""
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def quarter_disc(R, h, n=3, core=0.55):
