@@ -20,83 +20,249 @@ For particle i and neighbours j (r_ij = x_i - x_j, v_ij = v_i - v_j, grad W = dW
   i.e. K_ij v_ij with K_ij = 2 eta (r . grad W) / (rho_i rho_j (r^2 + 0.01 h^2)) <= 0, and its
   heating de_i/dt -= 1/2 sum_j m_j K_ij |v_ij|^2 (a Laplacian, so no velocity gradient is needed).
 
-Particle data for the neighbour side is packed in one record per particle (REC columns) so that a
-neighbour costs two cache lines; particles are sorted by cell (see ``neighbours``).
+How the loop is laid out (particles sorted by cell, see ``neighbours``): each pair (i, j > i) is
+computed once and its result added to both particles (half shell, one accumulation buffer per
+worker). For one particle i the work runs in batches of up to ``BATCH`` neighbours, in three
+passes: (1) the distance test over the contiguous cell-row ranges, which compacts the neighbours'
+indices; (2) their data is copied into a per-worker scratch of one row per field, and the pair
+terms are computed over that scratch, without branches, so that the compiler vectorises them (the
+kernel, the viscosity switch v.r < 0 and the artificial stress are written with min/max);
+(3) the j halves of the results are added to the buffer. The batch size is a compile-time
+constant, so that the scratch rows lie at constant distances and the vectoriser needs no
+run-time alias checks.
 """
 import numpy as np
 from numba import njit, prange
 
-from .kernels import dw_dr, w
+from .kernels import shape
 from .neighbours import row_range
 
 # record columns: what every neighbour needs fills the first 64-byte line, the deviatoric stress
-# (read only with a strength model) the second
-V, RHO, PR2, C, VOL, R, S = 0, 3, 4, 5, 6, 7, 8
+# (read only with a strength model) the second. R_i = eps max(-P_i, 0) / rho_i^2 follows from PR2.
+V, RHO, PR2, C, VOL, IRHO, S = 0, 3, 4, 5, 6, 7, 8
 REC_WIDTH = 16
 # output columns: drho, a (3), de, L (9)
 OUT_WIDTH = 14
+# accumulation buffer columns: drho, a (3), de, diffusion sum, L (9), pad (128-byte rows)
+BUF_WIDTH = 16
+DIF, L0 = 5, 6
+
+BATCH = 64      # neighbours per batch (compile-time: fixed offsets between the scratch rows)
+# scratch rows (each BATCH long): gathered neighbour fields ...
+GX, GV, GRHO, GPR2, GC, GVOL, GIRHO, GS = 0, 3, 6, 7, 8, 9, 10, 11
+# ... and per-pair results
+OFV, OT, OHV, ODR, OQ = 17, 18, 21, 22, 23
+SCRATCH_ROWS = 32
 
 
-@njit(fastmath=True, cache=True, inline="always")
-def _add(buf, i, strength, drho, dif, ax, ay, az, de, l0, l1, l2, l3, l4, l5, l6, l7, l8):
-    """Accumulate a particle's sums; the velocity gradient only where a strength model needs it."""
+@njit(fastmath=True, error_model="numpy", cache=True, inline="always")
+def _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy, vz, rhoi, rhoj, iri, irj,
+          pri, prj, ci, cj):
+    """The pair terms that do not need the deviatoric stress: (grad W / r_ij factor, v.r, the scalar
+    of the momentum equation, the Morris viscosity factor K)."""
+    r2 = dx * dx + dy * dy + dz * dz
+    r = np.sqrt(r2)
+    wq, dq = shape(kid, r / h)
+    fac = sd * dq / r
+    vdotr = vx * dx + vy * dy + vz * dz
+    srho = rhoi + rhoj
+    ie = 1.0 / ((r2 + eps2) * srho)                     # 1 / ((r^2 + 0.01 h^2) (rho_i + rho_j))
+    mu = h * min(vdotr, 0.0) * srho * ie
+    f = sw_dp * wq
+    f = f * f
+    scal = (pri + prj + (-alpha * 0.5 * (ci + cj) * mu + beta * mu * mu) * 2.0 * (r2 + eps2) * ie
+            + eps_as * (max(-pri, 0.0) + max(-prj, 0.0)) * f * f)
+    kv = 2.0 * eta * fac * r2 * srho * ie * iri * irj
+    return fac, vdotr, scal, kv
+
+
+@njit(fastmath=True, error_model="numpy", cache=True)
+def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta):
+    """Compute the ``m`` pairs (i, idx[:m]) and add them to both sides in ``buf``."""
+    sd = 1.0 / (h * h * h * h)
+    sw_dp = 1.0 / (h * h * h * w_dp)
+    eps2 = 0.01 * h * h
+    B = BATCH
+    for k in range(m):                                  # (2) gather
+        j = idx[k]
+        for d in range(3):
+            scr[(GX + d) * B + k] = pos[j, d]
+        for c in range(8):
+            scr[(GV + c) * B + k] = rec[j, V + c]
+    if strength:
+        for k in range(m):
+            j = idx[k]
+            for c in range(6):
+                scr[(GS + c) * B + k] = rec[j, S + c]
+    xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+    vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
+    rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
+    drho = dif = ax = ay = az = de = 0.0
+    if not strength:
+        for k in range(m):                              # (2) pair terms, vectorised
+            dx = xi - scr[GX * B + k]
+            dy = yi - scr[(GX + 1) * B + k]
+            dz = zi - scr[(GX + 2) * B + k]
+            vx = vxi - scr[GV * B + k]
+            vy = vyi - scr[(GV + 1) * B + k]
+            vz = vzi - scr[(GV + 2) * B + k]
+            rhoj = scr[GRHO * B + k]
+            fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
+                                         vz, rhoi, rhoj, iri, scr[GIRHO * B + k], pri, scr[GPR2 * B + k], ci,
+                                         scr[GC * B + k])
+            fv = fac * vdotr
+            sf = scal * fac
+            tx = sf * dx - kv * vx
+            ty = sf * dy - kv * vy
+            tz = sf * dz - kv * vz
+            hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz))
+            dr = 2.0 * (rhoj - rhoi) * fac
+            vj = scr[GVOL * B + k]
+            mj = vj * rhoj
+            drho += mj * fv
+            dif -= dr * vj
+            ax -= mj * tx
+            ay -= mj * ty
+            az -= mj * tz
+            de += mj * hv
+            scr[OFV * B + k] = fv
+            scr[OT * B + k] = tx
+            scr[(OT + 1) * B + k] = ty
+            scr[(OT + 2) * B + k] = tz
+            scr[OHV * B + k] = hv
+            scr[ODR * B + k] = dr
+    else:
+        sixx, siyy, sizz = rec[i, S], rec[i, S + 1], rec[i, S + 2]
+        siyz, sixz, sixy = rec[i, S + 3], rec[i, S + 4], rec[i, S + 5]
+        l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = l8 = 0.0
+        for k in range(m):                              # (2) pair terms with the deviatoric stress
+            dx = xi - scr[GX * B + k]
+            dy = yi - scr[(GX + 1) * B + k]
+            dz = zi - scr[(GX + 2) * B + k]
+            vx = vxi - scr[GV * B + k]
+            vy = vyi - scr[(GV + 1) * B + k]
+            vz = vzi - scr[(GV + 2) * B + k]
+            rhoj = scr[GRHO * B + k]
+            fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
+                                         vz, rhoi, rhoj, iri, scr[GIRHO * B + k], pri, scr[GPR2 * B + k], ci,
+                                         scr[GC * B + k])
+            gx = fac * dx
+            gy = fac * dy
+            gz = fac * dz
+            sxx = sixx + scr[GS * B + k]
+            syy = siyy + scr[(GS + 1) * B + k]
+            szz = sizz + scr[(GS + 2) * B + k]
+            syz = siyz + scr[(GS + 3) * B + k]
+            sxz = sixz + scr[(GS + 4) * B + k]
+            sxy = sixy + scr[(GS + 5) * B + k]
+            fx = sxx * gx + sxy * gy + sxz * gz
+            fy = sxy * gx + syy * gy + syz * gz
+            fz = sxz * gx + syz * gy + szz * gz
+            fv = fac * vdotr
+            tx = scal * gx - kv * vx - fx
+            ty = scal * gy - kv * vy - fy
+            tz = scal * gz - kv * vz - fz
+            hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz) - (vx * fx + vy * fy + vz * fz))
+            dr = 2.0 * (rhoj - rhoi) * fac
+            vj = scr[GVOL * B + k]
+            mj = vj * rhoj
+            drho += mj * fv
+            dif -= dr * vj
+            ax -= mj * tx
+            ay -= mj * ty
+            az -= mj * tz
+            de += mj * hv
+            q0, q1, q2 = vx * gx, vx * gy, vx * gz
+            q3, q4, q5 = vy * gx, vy * gy, vy * gz
+            q6, q7, q8 = vz * gx, vz * gy, vz * gz
+            l0 -= vj * q0
+            l1 -= vj * q1
+            l2 -= vj * q2
+            l3 -= vj * q3
+            l4 -= vj * q4
+            l5 -= vj * q5
+            l6 -= vj * q6
+            l7 -= vj * q7
+            l8 -= vj * q8
+            scr[OFV * B + k] = fv
+            scr[OT * B + k] = tx
+            scr[(OT + 1) * B + k] = ty
+            scr[(OT + 2) * B + k] = tz
+            scr[OHV * B + k] = hv
+            scr[ODR * B + k] = dr
+            scr[OQ * B + k] = q0
+            scr[(OQ + 1) * B + k] = q1
+            scr[(OQ + 2) * B + k] = q2
+            scr[(OQ + 3) * B + k] = q3
+            scr[(OQ + 4) * B + k] = q4
+            scr[(OQ + 5) * B + k] = q5
+            scr[(OQ + 6) * B + k] = q6
+            scr[(OQ + 7) * B + k] = q7
+            scr[(OQ + 8) * B + k] = q8
+        buf[i, L0] += l0
+        buf[i, L0 + 1] += l1
+        buf[i, L0 + 2] += l2
+        buf[i, L0 + 3] += l3
+        buf[i, L0 + 4] += l4
+        buf[i, L0 + 5] += l5
+        buf[i, L0 + 6] += l6
+        buf[i, L0 + 7] += l7
+        buf[i, L0 + 8] += l8
+        for k in range(m):
+            j = idx[k]
+            for c in range(9):
+                buf[j, L0 + c] -= vi * scr[(OQ + c) * B + k]
+    mi = vi * rhoi
+    for k in range(m):                                  # (3) the j halves
+        j = idx[k]
+        buf[j, 0] += mi * scr[OFV * B + k]
+        buf[j, 1] += mi * scr[OT * B + k]
+        buf[j, 2] += mi * scr[(OT + 1) * B + k]
+        buf[j, 3] += mi * scr[(OT + 2) * B + k]
+        buf[j, 4] += mi * scr[OHV * B + k]
+        buf[j, DIF] += vi * scr[ODR * B + k]
     buf[i, 0] += drho
     buf[i, 1] += ax
     buf[i, 2] += ay
     buf[i, 3] += az
     buf[i, 4] += de
-    buf[i, 14] += dif
-    if not strength:
-        return
-    buf[i, 5] += l0
-    buf[i, 6] += l1
-    buf[i, 7] += l2
-    buf[i, 8] += l3
-    buf[i, 9] += l4
-    buf[i, 10] += l5
-    buf[i, 11] += l6
-    buf[i, 12] += l7
-    buf[i, 13] += l8
+    buf[i, DIF] += dif
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _chunk(i0, i1, rec, pos, start, dense, cc, nx, ny, nz, reach, h, kid, alpha, beta, eps_as, w_dp,
-           strength, eta, buf):
-    """Symmetric evaluation of every pair (i, j > i) with i in [i0, i1): the neighbour cells of
-    higher index (half shell, 13 of 27, plus the own cell above i); i's and j's sums both go to
-    this chunk's buffer. Returns the number of ordered interactions computed (two per pair)."""
+def _chunk(i0, i1, rec, pos, start, dense, cc, nx, ny, nz, rx, ryz, h, kid, alpha, beta, eps_as, w_dp,
+           strength, eta, buf, scr, idx):
+    """Every pair (i, j > i) with i in [i0, i1): the neighbour rows of higher index (half shell;
+    ``rx`` cells each way along x, ``ryz`` rows each way across), and the own row above i; both
+    halves go to this worker's ``buf``; ``scr`` and ``idx`` are the worker's scratch and batch
+    indices. Returns the number of ordered interactions computed (two per pair)."""
     support2 = 4.0 * h * h
-    eps2 = 0.01 * h * h
     count = 0
-    w2 = 2 * reach + 1
-    lo = np.empty(w2 * (reach + 1), np.int64)   # sliding windows [lo, hi) per neighbour row
-    hi = np.empty(w2 * (reach + 1), np.int64)
+    w2 = 2 * ryz + 1
+    lo = np.empty(w2 * (ryz + 1), np.int64)   # sliding windows [lo, hi) per neighbour row
+    hi = np.empty(w2 * (ryz + 1), np.int64)
     row_i = -1
     for i in range(i0, i1):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-        vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
-        rhoi, pri, ci, ri, vi = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, R], rec[i, VOL]
-        mi = vi * rhoi
-        drho = dif = ax = ay = az = de = 0.0
-        l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = l8 = 0.0
+        m = 0
         ix, iy, iz = cc[i, 0], cc[i, 1], cc[i, 2]
-        x0 = max(ix - reach, 0)
-        x1 = min(ix + reach, nx - 1)
+        x0 = max(ix - rx, 0)
+        x1 = min(ix + rx, nx - 1)
         if not dense and iy + ny * iz != row_i:     # a new row of i: windows restart at its x0
             row_i = iy + ny * iz
-            for kz in range(iz, min(iz + reach + 1, nz)):
-                for ky in range(max(iy - reach, 0), min(iy + reach + 1, ny)):
-                    k = (kz - iz) * w2 + ky - iy + reach
+            for kz in range(iz, min(iz + ryz + 1, nz)):
+                for ky in range(max(iy - ryz, 0), min(iy + ryz + 1, ny)):
+                    k = (kz - iz) * w2 + ky - iy + ryz
                     lo[k], hi[k] = row_range(start, cc, ky + ny * kz, x0, x1)
-        for kz in range(iz, min(iz + reach + 1, nz)):
-            for ky in range(max(iy - reach, 0), min(iy + reach + 1, ny)):
+        for kz in range(iz, min(iz + ryz + 1, nz)):
+            for ky in range(max(iy - ryz, 0), min(iy + ryz + 1, ny)):
                 if kz == iz and ky < iy:
                     continue
                 if dense:
                     row = nx * (ky + ny * kz)
                     j0, j1 = start[row + x0], start[row + x1 + 1]
                 else:   # i moves along x within its row (sorted): each window slides forward
-                    k = (kz - iz) * w2 + ky - iy + reach
+                    k = (kz - iz) * w2 + ky - iy + ryz
                     end = start[ky + ny * kz + 1]
                     j0 = lo[k]
                     while j0 < end and cc[j0, 0] < x0:
@@ -108,119 +274,57 @@ def _chunk(i0, i1, rec, pos, start, dense, cc, nx, ny, nz, reach, h, kid, alpha,
                     hi[k] = j1
                 if kz == iz and ky == iy:
                     j0 = i + 1
-                for j in range(j0, j1):
-                    dx = xi - pos[j, 0]
-                    dy = yi - pos[j, 1]
-                    dz = zi - pos[j, 2]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    if r2 >= support2:
-                        continue
-                    count += 2
-                    r = np.sqrt(r2)
-                    fac = dw_dr(kid, r, h) / r
-                    gx = fac * dx
-                    gy = fac * dy
-                    gz = fac * dz
-                    rhoj = rec[j, RHO]
-                    vj = rec[j, VOL]
-                    mj = vj * rhoj
-                    vx = vxi - rec[j, V]
-                    vy = vyi - rec[j, V + 1]
-                    vz = vzi - rec[j, V + 2]
-                    vdotr = vx * dx + vy * dy + vz * dz
-                    fv = fac * vdotr
-                    drho_rho = 2.0 * (rhoj - rhoi) * fac
-                    scal = pri + rec[j, PR2]
-                    if vdotr < 0.0:
-                        mu = h * vdotr / (r2 + eps2)
-                        scal += (-alpha * 0.5 * (ci + rec[j, C]) * mu + beta * mu * mu) / (0.5 * (rhoi + rhoj))
-                    rr = ri + rec[j, R]
-                    if rr != 0.0:
-                        f = w(kid, r, h) / w_dp
-                        f = f * f
-                        scal += rr * f * f
-                    tx = scal * gx
-                    ty = scal * gy
-                    tz = scal * gz
-                    hv = 0.5 * scal * fv
-                    if eta > 0.0:  # enters as a_i += m_j K v_ij (t is subtracted)
-                        kv = 2.0 * eta * fac * r2 / (rhoi * rhoj * (r2 + eps2))
-                        tx -= kv * vx
-                        ty -= kv * vy
-                        tz -= kv * vz
-                        hv -= 0.5 * kv * (vx * vx + vy * vy + vz * vz)
-                    qj0 = qj1 = qj2 = qj3 = qj4 = qj5 = qj6 = qj7 = qj8 = 0.0
-                    if strength:
-                        sxx = rec[i, S] + rec[j, S]
-                        syy = rec[i, S + 1] + rec[j, S + 1]
-                        szz = rec[i, S + 2] + rec[j, S + 2]
-                        syz = rec[i, S + 3] + rec[j, S + 3]
-                        sxz = rec[i, S + 4] + rec[j, S + 4]
-                        sxy = rec[i, S + 5] + rec[j, S + 5]
-                        fx = sxx * gx + sxy * gy + sxz * gz
-                        fy = sxy * gx + syy * gy + syz * gz
-                        fz = sxz * gx + syz * gy + szz * gz
-                        tx -= fx
-                        ty -= fy
-                        tz -= fz
-                        hv -= 0.5 * (vx * fx + vy * fy + vz * fz)
-                        qj0 = vx * gx
-                        qj1 = vx * gy
-                        qj2 = vx * gz
-                        qj3 = vy * gx
-                        qj4 = vy * gy
-                        qj5 = vy * gz
-                        qj6 = vz * gx
-                        qj7 = vz * gy
-                        qj8 = vz * gz
-                    drho += mj * fv
-                    dif -= drho_rho * vj
-                    ax -= mj * tx
-                    ay -= mj * ty
-                    az -= mj * tz
-                    de += mj * hv
-                    l0 -= vj * qj0
-                    l1 -= vj * qj1
-                    l2 -= vj * qj2
-                    l3 -= vj * qj3
-                    l4 -= vj * qj4
-                    l5 -= vj * qj5
-                    l6 -= vj * qj6
-                    l7 -= vj * qj7
-                    l8 -= vj * qj8
-                    _add(buf, j, strength, mi * fv, drho_rho * vi, mi * tx, mi * ty, mi * tz, mi * hv,
-                         -vi * qj0, -vi * qj1, -vi * qj2, -vi * qj3, -vi * qj4, -vi * qj5,
-                         -vi * qj6, -vi * qj7, -vi * qj8)
-        _add(buf, i, strength, drho, dif, ax, ay, az, de, l0, l1, l2, l3, l4, l5, l6, l7, l8)
+                while j0 < j1:                          # (1) distance test and compaction
+                    if m > BATCH - 16:
+                        _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta)
+                        count += 2 * m
+                        m = 0
+                    jb = min(j1, j0 + BATCH - m)
+                    for j in range(j0, jb):
+                        dx = xi - pos[j, 0]
+                        dy = yi - pos[j, 1]
+                        dz = zi - pos[j, 2]
+                        idx[m] = j                      # kept only if inside (no branch)
+                        m += dx * dx + dy * dy + dz * dz < support2
+                    j0 = jb
+        _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta)
+        count += 2 * m
     return count
 
 
 @njit(parallel=True, fastmath=True, error_model="numpy", cache=True)
-def interact(rec, pos, start, dense, cc, nx, ny, nz, reach, h, kid, alpha, beta, delta_hc0, eps_as, w_dp,
-             strength, eta, bufs, out):
-    """Rates of all particles into ``out`` (n, OUT_WIDTH); ``bufs`` (n_workers, n, OUT_WIDTH + 1)
-    holds one accumulation buffer per parallel worker. The particles are cut into 16 blocks per
-    worker, dealt out round-robin, so that workers share the dense and the sparse parts of the bird
-    alike. Returns the ordered interactions computed."""
+def interact(rec, pos, start, dense, cc, nx, ny, nz, rx, ryz, h, kid, alpha, beta, delta_hc0, eps_as, w_dp,
+             strength, eta, bufs, scratch, index, out):
+    """Rates of all particles into ``out`` (n, OUT_WIDTH); ``bufs`` (n_workers, n, BUF_WIDTH) holds
+    one accumulation buffer per parallel worker, ``scratch`` (n_workers, SCRATCH_ROWS BATCH) and
+    ``index`` (n_workers, BATCH) their batch space; cells span ``rx`` cells along x and ``ryz``
+    across. The particles are cut into 16 blocks per worker,
+    dealt out round-robin, so that workers share the dense and the sparse parts of the bird alike.
+    Returns the ordered interactions computed."""
     n = rec.shape[0]
     nchunk = bufs.shape[0]
     nblock = 16 * nchunk
     counts = np.zeros(nchunk, np.int64)
-    used = OUT_WIDTH if strength else 5  # drho, a, de (+ grad v for a strength model)
+    used = BUF_WIDTH - 1 if strength else DIF + 1  # drho, a, de, diffusion (+ grad v)
     for t in prange(nchunk):
         bufs[t, :, :used] = 0.0
-        bufs[t, :, OUT_WIDTH] = 0.0
         for b in range(t, nblock, nchunk):
             counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, start, dense, cc, nx, ny, nz,
-                                reach, h, kid, alpha, beta, eps_as, w_dp, strength, eta, bufs[t])
+                                rx, ryz, h, kid, alpha, beta, eps_as, w_dp, strength, eta, bufs[t], scratch[t], index[t])
     for i in prange(n):
-        for k in range(used):
+        for k in range(5):
             acc = 0.0
             for t in range(nchunk):
                 acc += bufs[t, i, k]
             out[i, k] = acc
         dif = 0.0
         for t in range(nchunk):
-            dif += bufs[t, i, OUT_WIDTH]
+            dif += bufs[t, i, DIF]
         out[i, 0] += delta_hc0 * dif
+        if strength:
+            for k in range(9):
+                acc = 0.0
+                for t in range(nchunk):
+                    acc += bufs[t, i, L0 + k]
+                out[i, 5 + k] = acc
     return counts.sum()

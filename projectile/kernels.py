@@ -19,39 +19,30 @@ SUPPORT = 2.0  # support radius in units of h, both kernels
 
 
 @njit(cache=True, inline="always")
+def shape(kernel_id, q):
+    """Dimensionless kernel f(q) and its derivative f'(q), W = sigma f / h^3, dW/dr = sigma f' / h^4,
+    written without branches (so that the pair loop vectorises): cubic spline with t = max(2 - q, 0),
+    u = max(1 - q, 0): f = t^3/4 - u^3, f' = -3/4 t^2 + 3 u^2 (the two pieces above, sigma = 1/pi);
+    Wendland C2 with t = max(1 - q/2, 0): f = t^4 (2 q + 1), f' = -5 q t^3 (sigma = 21/(16 pi))."""
+    if kernel_id == CUBIC_SPLINE:
+        t = max(2.0 - q, 0.0)
+        u = max(1.0 - q, 0.0)
+        return (0.25 * t * t * t - u * u * u) / math.pi, (3.0 * u * u - 0.75 * t * t) / math.pi
+    t = max(1.0 - 0.5 * q, 0.0)
+    t3 = t * t * t
+    return 21.0 / (16.0 * math.pi) * t3 * t * (2.0 * q + 1.0), -105.0 / (16.0 * math.pi) * q * t3
+
+
+@njit(cache=True, inline="always")
 def w(kernel_id, r, h):
     """Kernel value W(r, h) [1/m^3]."""
-    q = r / h
-    if kernel_id == CUBIC_SPLINE:
-        s = 1.0 / (math.pi * h * h * h)
-        if q < 1.0:
-            return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-        if q < 2.0:
-            t = 2.0 - q
-            return 0.25 * s * t * t * t
-        return 0.0
-    if q < 2.0:
-        t = 1.0 - 0.5 * q
-        return 21.0 / (16.0 * math.pi * h * h * h) * t * t * t * t * (2.0 * q + 1.0)
-    return 0.0
+    return shape(kernel_id, r / h)[0] / (h * h * h)
 
 
 @njit(cache=True, inline="always")
 def dw_dr(kernel_id, r, h):
     """Radial derivative dW/dr [1/m^4] (non-positive)."""
-    q = r / h
-    if kernel_id == CUBIC_SPLINE:
-        s = 1.0 / (math.pi * h * h * h * h)
-        if q < 1.0:
-            return s * (-3.0 * q + 2.25 * q * q)
-        if q < 2.0:
-            t = 2.0 - q
-            return -0.75 * s * t * t
-        return 0.0
-    if q < 2.0:
-        t = 1.0 - 0.5 * q
-        return -5.0 * 21.0 / (16.0 * math.pi * h * h * h * h) * q * t * t * t
-    return 0.0
+    return shape(kernel_id, r / h)[1] / (h * h * h * h)
 
 
 def kernel_id(name: str) -> int:

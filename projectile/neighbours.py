@@ -1,14 +1,16 @@
 """Cell-list neighbour search with particles sorted by cell.
 
-Cells have an edge of 2h / reach (the solver uses h, reach 2); cell (ix, iy, iz) lies in row
-r = iy + ny iz of the grid. Particles are sorted by (row, ix), so those of a row are contiguous
-and ordered along x (Ihmsen et al. 2011, "A parallel SPH implementation on multi-core CPUs",
-index sort): a particle's (2 reach + 1)^3 neighbour cells are read as (2 reach + 1)^2 contiguous
-ranges, and the symmetric pair loop reads only the half of them above the particle. A compact
-grid stores every cell's offset (dense, nx ny nz + 1); once it has more than 16 cells per particle
-(a bird spread into a thin sheet a metre wide, splash far out: millions of empty cells, which
-would cost more than the pairs) only the rows' offsets are stored (ny nz + 1), and a row's range
-is found by a binary search on ix (``row_range``) and then slid along x as the particle moves.
+Cells are boxes of edges ``cell`` (3,) (the solver uses h along x and 2h across, so that the 2h
+support spans two cells along a row and one across: 3 x 3 rows of 5 cells, fewer and longer
+contiguous ranges than 5 x 5 rows of cubes of h); cell (ix, iy, iz) lies in row r = iy + ny iz
+of the grid. Particles are sorted by (row, ix), so those of a row are contiguous and ordered along
+x (Ihmsen et al. 2011, "A parallel SPH implementation on multi-core CPUs", index sort): a
+particle's neighbour cells are read as one contiguous range per neighbour row, and the symmetric
+pair loop reads only the half of them above the particle. A compact grid stores every cell's
+offset (dense, nx ny nz + 1); once it has more than 16 cells per particle (a bird spread into a
+thin sheet a metre wide, splash far out: millions of empty cells, which would cost more than the
+pairs) only the rows' offsets are stored (ny nz + 1), and a row's range is found by a binary
+search on ix (``row_range``) and then slid along x as the particle moves.
 """
 import math
 
@@ -17,8 +19,9 @@ from numba import njit
 
 
 @njit(cache=True)
-def cell_sort(x, cell_size, max_rows, dense_per_particle=16):
-    """Sort order, start offsets and grid shape for positions ``x`` (n, 3).
+def cell_sort(x, cell, max_rows, dense_per_particle=16):
+    """Sort order, start offsets and grid shape for positions ``x`` (n, 3) in cells of edges
+    ``cell`` (3,) [m].
 
     Returns (perm, start, cell coordinates of the sorted particles (n, 3), nx, ny, nz, origin (3),
     dense). ``dense``: the grid has at most ``dense_per_particle`` n cells and ``start`` holds
@@ -35,9 +38,9 @@ def cell_sort(x, cell_size, max_rows, dense_per_particle=16):
         for d in range(3):
             lo[d] = min(lo[d], x[i, d])
             hi[d] = max(hi[d], x[i, d])
-    nx = int(math.floor((hi[0] - lo[0]) / cell_size)) + 1
-    ny = int(math.floor((hi[1] - lo[1]) / cell_size)) + 1
-    nz = int(math.floor((hi[2] - lo[2]) / cell_size)) + 1
+    nx = int(math.floor((hi[0] - lo[0]) / cell[0])) + 1
+    ny = int(math.floor((hi[1] - lo[1]) / cell[1])) + 1
+    nz = int(math.floor((hi[2] - lo[2]) / cell[2])) + 1
     nrow = ny * nz
     if nrow > max_rows:
         return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, 3), np.int64), nx, ny, nz,
@@ -45,9 +48,9 @@ def cell_sort(x, cell_size, max_rows, dense_per_particle=16):
     dense = nx * nrow <= dense_per_particle * n
     key = np.empty(n, np.int64)
     for i in range(n):
-        ix = min(int((x[i, 0] - lo[0]) / cell_size), nx - 1)
-        iy = min(int((x[i, 1] - lo[1]) / cell_size), ny - 1)
-        iz = min(int((x[i, 2] - lo[2]) / cell_size), nz - 1)
+        ix = min(int((x[i, 0] - lo[0]) / cell[0]), nx - 1)
+        iy = min(int((x[i, 1] - lo[1]) / cell[1]), ny - 1)
+        iz = min(int((x[i, 2] - lo[2]) / cell[2]), nz - 1)
         key[i] = ix + nx * (iy + ny * iz)
     nbin = nx * nrow if dense else nrow
     start = np.zeros(nbin + 1, np.int64)

@@ -20,7 +20,8 @@ from numba import njit, prange
 
 from . import kernels, leapfrog
 from .eos import pressure_sound
-from .interactions import C, OUT_WIDTH, PR2, R, REC_WIDTH, RHO, S, V, VOL, interact
+from .interactions import (BATCH, BUF_WIDTH, C, IRHO, OUT_WIDTH, PR2, REC_WIDTH, RHO, S, SCRATCH_ROWS, V, VOL,
+                           interact)
 from .neighbours import cell_sort
 from .state import ParticleState
 from .strength import FLUID, IEPH, update_deviatoric
@@ -71,8 +72,8 @@ class Numerics:
 
 
 @njit(parallel=True, cache=True)
-def pack(x, v, m, rho, e, s, eos_id, eos_params, p_cut, eps_as, rec, p, c):
-    for i in prange(x.shape[0]):
+def pack(v, m, rho, e, s, eos_id, eos_params, p_cut, rec, p, c):
+    for i in prange(v.shape[0]):
         P, ci = pressure_sound(eos_id, eos_params, rho[i], e[i])
         if P < p_cut:
             P = p_cut
@@ -84,7 +85,7 @@ def pack(x, v, m, rho, e, s, eos_id, eos_params, p_cut, eps_as, rec, p, c):
         rec[i, RHO] = rho[i]
         rec[i, PR2] = P * ir2
         rec[i, C] = ci
-        rec[i, R] = eps_as * (-P) * ir2 if P < 0.0 else 0.0
+        rec[i, IRHO] = 1.0 / rho[i]
         for k in range(6):
             rec[i, S + k] = s[i, k] * ir2
         rec[i, VOL] = m[i] / rho[i]
@@ -130,8 +131,9 @@ class SPHSolver:
         self.kid = kernels.kernel_id(numerics.kernel)
         self.spacing = spacing
         self.h = numerics.hdx * spacing
-        self.reach = 2  # cells of edge h: the 2h support spans two cells each way
-        self.cell = 2.0 * self.h / self.reach
+        # cells h long in x and 2h across: the 2h support spans two cells along a row, one across
+        self.reach = (2, 1)
+        self.cell = np.array([self.h, 2.0 * self.h, 2.0 * self.h])
         self.w_dp = kernels.w(self.kid, spacing, self.h)
         self.lost_radius = lost_radius
         self.centre = state.x.mean(axis=0)
@@ -144,7 +146,10 @@ class SPHSolver:
         self.pairs = 0
         self._out = np.zeros((state.n, OUT_WIDTH))
         self._rec = np.zeros((state.n, REC_WIDTH))
-        self._bufs = np.zeros((numba.get_num_threads(), state.n, OUT_WIDTH + 1))
+        workers = numba.get_num_threads()
+        self._bufs = np.zeros((workers, state.n, BUF_WIDTH))
+        self._scratch = np.zeros((workers, SCRATCH_ROWS * BATCH))
+        self._index = np.zeros((workers, BATCH), np.int64)
         self._x_old = np.empty_like(state.x)
         self._a_other = np.empty_like(state.x)
         self.evaluate()
@@ -156,17 +161,17 @@ class SPHSolver:
         self.check()
         perm, start, cc, nx, ny, nz, _, dense = cell_sort(st.x, self.cell, MAX_ROWS)
         if len(perm) != st.n:
-            raise Divergence(f"particles spread over more than {MAX_ROWS} rows of cells of {self.cell:.3g} m "
+            raise Divergence(f"particles spread over more than {MAX_ROWS} rows of cells of {self.cell[1]:.3g} m "
                              f"at t = {st.t:.6g} s")
         st.permute(perm)
-        pack(st.x, st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params,
-             self.num.tension_cutoff, self.num.artificial_stress, self._rec, st.p, st.c)
+        pack(st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params, self.num.tension_cutoff,
+             self._rec, st.p, st.c)
         t0 = time.perf_counter()
-        self.pairs = interact(self._rec, st.x, start, dense, cc, nx, ny, nz, self.reach, self.h, self.kid,
+        self.pairs = interact(self._rec, st.x, start, dense, cc, nx, ny, nz, *self.reach, self.h, self.kid,
                               self.num.alpha, self.num.beta, self.num.delta * self.h * self.c0,
                               self.num.artificial_stress, self.w_dp, self.strength_id == IEPH,
                               self.strength_params[0] if self.strength_id == FLUID else 0.0,
-                              self._bufs, self._out)
+                              self._bufs, self._scratch, self._index, self._out)
         self.last_pair_time = time.perf_counter() - t0
         out = self._out
         st.drho, st.de, st.gradv = out[:, 0], out[:, 4], out[:, 5:14]  # views, valid until the next call
