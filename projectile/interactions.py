@@ -21,21 +21,20 @@ For particle i and neighbours j (r_ij = x_i - x_j, v_ij = v_i - v_j, grad W = dW
   heating de_i/dt -= 1/2 sum_j m_j K_ij |v_ij|^2 (a Laplacian, so no velocity gradient is needed).
 
 How the loop is laid out (particles sorted by cell, see ``neighbours``): each pair (i, j > i) is
-computed once and its result added to both particles (half shell, one accumulation buffer per
+computed once and its result added to both particles (half lists, one accumulation buffer per
 worker). For one particle i the work runs in batches of up to ``BATCH`` neighbours, in three
-passes: (1) the distance test over the contiguous cell-row ranges, which compacts the neighbours'
-indices; (2) their data is copied into a per-worker scratch of one row per field, and the pair
-terms are computed over that scratch, without branches, so that the compiler vectorises them (the
-kernel, the viscosity switch v.r < 0 and the artificial stress are written with min/max);
-(3) the j halves of the results are added to the buffer. The batch size is a compile-time
-constant, so that the scratch rows lie at constant distances and the vectoriser needs no
-run-time alias checks.
+passes: (1) the distance test over i's Verlet list (reach 2h plus a skin), which compacts the
+indices of the neighbours within 2h without branches; (2) their data is copied into a per-worker
+scratch of one row per field, and the pair terms are computed over that scratch, without
+branches, so that the compiler vectorises them (the kernel, the viscosity switch v.r < 0 and the
+artificial stress are written with min/max); (3) the j halves of the results are added to the
+buffer. The batch size is a compile-time constant, so that the scratch rows lie at constant
+distances and the vectoriser needs no run-time alias checks.
 """
 import numpy as np
 from numba import njit, prange
 
 from .kernels import shape
-from .neighbours import row_range
 
 # record columns: what every neighbour needs fills the first 64-byte line, the deviatoric stress
 # (read only with a strength model) the second. R_i = eps max(-P_i, 0) / rho_i^2 follows from PR2.
@@ -230,77 +229,40 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, str
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _chunk(i0, i1, rec, pos, start, dense, cc, nx, ny, nz, rx, ryz, h, kid, alpha, beta, eps_as, w_dp,
-           strength, eta, buf, scr, idx):
-    """Every pair (i, j > i) with i in [i0, i1): the neighbour rows of higher index (half shell;
-    ``rx`` cells each way along x, ``ryz`` rows each way across), and the own row above i; both
-    halves go to this worker's ``buf``; ``scr`` and ``idx`` are the worker's scratch and batch
-    indices. Returns the number of ordered interactions computed (two per pair)."""
+def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, strength, eta, buf, scr, idx):
+    """Every pair (i, j) of the half lists with i in [i0, i1) and r_ij < 2h; both halves go to this
+    worker's ``buf``; ``scr`` and ``idx`` are the worker's scratch and batch indices. Returns the
+    number of ordered interactions computed (two per pair)."""
     support2 = 4.0 * h * h
-    count = 0
-    w2 = 2 * ryz + 1
-    lo = np.empty(w2 * (ryz + 1), np.int64)   # sliding windows [lo, hi) per neighbour row
-    hi = np.empty(w2 * (ryz + 1), np.int64)
-    row_i = -1
+    total = 0
     for i in range(i0, i1):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         m = 0
-        ix, iy, iz = cc[i, 0], cc[i, 1], cc[i, 2]
-        x0 = max(ix - rx, 0)
-        x1 = min(ix + rx, nx - 1)
-        if not dense and iy + ny * iz != row_i:     # a new row of i: windows restart at its x0
-            row_i = iy + ny * iz
-            for kz in range(iz, min(iz + ryz + 1, nz)):
-                for ky in range(max(iy - ryz, 0), min(iy + ryz + 1, ny)):
-                    k = (kz - iz) * w2 + ky - iy + ryz
-                    lo[k], hi[k] = row_range(start, cc, ky + ny * kz, x0, x1)
-        for kz in range(iz, min(iz + ryz + 1, nz)):
-            for ky in range(max(iy - ryz, 0), min(iy + ryz + 1, ny)):
-                if kz == iz and ky < iy:
-                    continue
-                if dense:
-                    row = nx * (ky + ny * kz)
-                    j0, j1 = start[row + x0], start[row + x1 + 1]
-                else:   # i moves along x within its row (sorted): each window slides forward
-                    k = (kz - iz) * w2 + ky - iy + ryz
-                    end = start[ky + ny * kz + 1]
-                    j0 = lo[k]
-                    while j0 < end and cc[j0, 0] < x0:
-                        j0 += 1
-                    j1 = max(hi[k], j0)
-                    while j1 < end and cc[j1, 0] <= x1:
-                        j1 += 1
-                    lo[k] = j0
-                    hi[k] = j1
-                if kz == iz and ky == iy:
-                    j0 = i + 1
-                while j0 < j1:                          # (1) distance test and compaction
-                    if m > BATCH - 16:
-                        _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta)
-                        count += 2 * m
-                        m = 0
-                    jb = min(j1, j0 + BATCH - m)
-                    for j in range(j0, jb):
-                        dx = xi - pos[j, 0]
-                        dy = yi - pos[j, 1]
-                        dz = zi - pos[j, 2]
-                        idx[m] = j                      # kept only if inside (no branch)
-                        m += dx * dx + dy * dy + dz * dz < support2
-                    j0 = jb
+        for k in range(count[i]):                       # (1) distance test and compaction
+            j = lists[i, k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            dz = zi - pos[j, 2]
+            idx[m] = j                                  # kept only if inside (no branch)
+            m += dx * dx + dy * dy + dz * dz < support2
+            if m == BATCH:
+                _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta)
+                total += 2 * m
+                m = 0
         _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta)
-        count += 2 * m
-    return count
+        total += 2 * m
+    return total
 
 
 @njit(parallel=True, fastmath=True, error_model="numpy", cache=True)
-def interact(rec, pos, start, dense, cc, nx, ny, nz, rx, ryz, h, kid, alpha, beta, delta_hc0, eps_as, w_dp,
-             strength, eta, bufs, scratch, index, out):
-    """Rates of all particles into ``out`` (n, OUT_WIDTH); ``bufs`` (n_workers, n, BUF_WIDTH) holds
-    one accumulation buffer per parallel worker, ``scratch`` (n_workers, SCRATCH_ROWS BATCH) and
-    ``index`` (n_workers, BATCH) their batch space; cells span ``rx`` cells along x and ``ryz``
-    across. The particles are cut into 16 blocks per worker,
-    dealt out round-robin, so that workers share the dense and the sparse parts of the bird alike.
-    Returns the ordered interactions computed."""
+def interact(rec, pos, lists, count, h, kid, alpha, beta, delta_hc0, eps_as, w_dp, strength, eta, bufs, scratch,
+             index, out):
+    """Rates of all particles into ``out`` (n, OUT_WIDTH) from the half lists ``lists[i, :count[i]]``
+    (``neighbours.half_lists``, built with a reach above 2h); ``bufs`` (n_workers, n, BUF_WIDTH)
+    holds one accumulation buffer per parallel worker, ``scratch`` (n_workers, SCRATCH_ROWS BATCH)
+    and ``index`` (n_workers, BATCH) their batch space. The particles are cut into 16 blocks per
+    worker, dealt out round-robin, so that workers share the dense and the sparse parts of the
+    bird alike. Returns the ordered interactions computed."""
     n = rec.shape[0]
     nchunk = bufs.shape[0]
     nblock = 16 * nchunk
@@ -309,8 +271,8 @@ def interact(rec, pos, start, dense, cc, nx, ny, nz, rx, ryz, h, kid, alpha, bet
     for t in prange(nchunk):
         bufs[t, :, :used] = 0.0
         for b in range(t, nblock, nchunk):
-            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, start, dense, cc, nx, ny, nz,
-                                rx, ryz, h, kid, alpha, beta, eps_as, w_dp, strength, eta, bufs[t], scratch[t], index[t])
+            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, lists, count, h, kid, alpha, beta,
+                                eps_as, w_dp, strength, eta, bufs[t], scratch[t], index[t])
     for i in prange(n):
         for k in range(5):
             acc = 0.0

@@ -11,11 +11,17 @@ offset (dense, nx ny nz + 1); once it has more than 16 cells per particle (a bir
 thin sheet a metre wide, splash far out: millions of empty cells, which would cost more than the
 pairs) only the rows' offsets are stored (ny nz + 1), and a row's range is found by a binary
 search on ix (``row_range``) and then slid along x as the particle moves.
+
+From the sorted cells, ``half_lists`` builds Verlet lists (Verlet 1967): for each particle the
+particles after it within a reach rc = 2h + skin. They stay valid, and the particle order fixed,
+until two particles can have closed the skin: ``spread`` bounds that from the displacements since
+the lists were built (2 max |d_i - mean d| >= skin), so a bird in flight, which moves as a
+whole, keeps its lists.
 """
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True)
@@ -100,3 +106,88 @@ def row_range(start, cc, row, x0, x1):
         else:
             hi = mid
     return j0, lo
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, nblock, lists, count):
+    """Verlet lists of the sorted particles: ``lists[i, :count[i]]`` are the j > i within ``rc``
+    (a half list: each pair once), from the neighbour rows of higher index (``rx`` cells each way
+    along x, ``ryz`` rows each way across) and the own row above i. Returns the largest count;
+    where it exceeds ``lists.shape[1]`` the lists are incomplete and the caller enlarges them.
+
+    The particles are cut into ``nblock`` blocks of consecutive particles, so that a block walks its
+    rows in order (the sparse grid's windows slide forward along a row)."""
+    n = x.shape[0]
+    cap = lists.shape[1]
+    last = cap - 1
+    rc2 = rc * rc
+    largest = np.zeros(nblock, np.int64)
+    w2 = 2 * ryz + 1
+    for b in prange(nblock):
+        lo = np.empty(w2 * (ryz + 1), np.int64)   # sliding windows [lo, hi) per neighbour row
+        hi = np.empty(w2 * (ryz + 1), np.int64)
+        found = np.empty(cap, np.int64)
+        row_i = -1
+        for i in range(b * n // nblock, (b + 1) * n // nblock):
+            xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+            ix, iy, iz = cc[i, 0], cc[i, 1], cc[i, 2]
+            x0 = max(ix - rx, 0)
+            x1 = min(ix + rx, nx - 1)
+            if not dense and iy + ny * iz != row_i:     # a new row of i: windows restart at its x0
+                row_i = iy + ny * iz
+                for kz in range(iz, min(iz + ryz + 1, nz)):
+                    for ky in range(max(iy - ryz, 0), min(iy + ryz + 1, ny)):
+                        k = (kz - iz) * w2 + ky - iy + ryz
+                        lo[k], hi[k] = row_range(start, cc, ky + ny * kz, x0, x1)
+            c = 0
+            for kz in range(iz, min(iz + ryz + 1, nz)):
+                for ky in range(max(iy - ryz, 0), min(iy + ryz + 1, ny)):
+                    if kz == iz and ky < iy:
+                        continue
+                    if dense:
+                        row = nx * (ky + ny * kz)
+                        j0, j1 = start[row + x0], start[row + x1 + 1]
+                    else:   # i moves along x within its row (sorted): each window slides forward
+                        k = (kz - iz) * w2 + ky - iy + ryz
+                        end = start[ky + ny * kz + 1]
+                        j0 = lo[k]
+                        while j0 < end and cc[j0, 0] < x0:
+                            j0 += 1
+                        j1 = max(hi[k], j0)
+                        while j1 < end and cc[j1, 0] <= x1:
+                            j1 += 1
+                        lo[k] = j0
+                        hi[k] = j1
+                    if kz == iz and ky == iy:
+                        j0 = i + 1
+                    for j in range(j0, j1):
+                        dx = xi - x[j, 0]
+                        dy = yi - x[j, 1]
+                        dz = zi - x[j, 2]
+                        found[min(c, last)] = j         # kept only if inside (no branch)
+                        c += dx * dx + dy * dy + dz * dz < rc2
+            count[i] = c
+            largest[b] = max(largest[b], c)
+            for k in range(min(c, cap)):
+                lists[i, k] = found[k]
+    return largest.max()
+
+
+@njit(cache=True)
+def spread(x, x_ref):
+    """max_i |d_i - mean d| [m], d = x - x_ref: twice it bounds how far any two particles have
+    moved towards each other since the lists were built (a common translation does not count)."""
+    n = x.shape[0]
+    mean = np.zeros(3)
+    for i in range(n):
+        for k in range(3):
+            mean[k] += x[i, k] - x_ref[i, k]
+    mean /= max(n, 1)
+    worst = 0.0
+    for i in range(n):
+        d2 = 0.0
+        for k in range(3):
+            e = x[i, k] - x_ref[i, k] - mean[k]
+            d2 += e * e
+        worst = max(worst, d2)
+    return math.sqrt(worst)

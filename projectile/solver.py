@@ -22,11 +22,12 @@ from . import kernels, leapfrog
 from .eos import pressure_sound
 from .interactions import (BATCH, BUF_WIDTH, C, IRHO, OUT_WIDTH, PR2, REC_WIDTH, RHO, S, SCRATCH_ROWS, V, VOL,
                            interact)
-from .neighbours import cell_sort
+from .neighbours import cell_sort, half_lists, spread
 from .state import ParticleState
 from .strength import FLUID, IEPH, update_deviatoric
 
 MAX_ROWS = 50_000_000  # grid rows (ny nz) of the cell list
+SKIN = 0.3             # Verlet-list skin [h]: lists hold the pairs within 2.3 h
 
 
 class Divergence(RuntimeError):
@@ -131,9 +132,16 @@ class SPHSolver:
         self.kid = kernels.kernel_id(numerics.kernel)
         self.spacing = spacing
         self.h = numerics.hdx * spacing
-        # cells h long in x and 2h across: the 2h support spans two cells along a row, one across
+        # Verlet lists of reach rc = (2 + SKIN) h, built from cells rc/2 long in x and rc across
+        # (rc spans two cells along a row, one across), renewed once the particles have moved
+        # towards each other by the skin
+        self.skin = SKIN * self.h
         self.reach = (2, 1)
-        self.cell = np.array([self.h, 2.0 * self.h, 2.0 * self.h])
+        self.cell = (2.0 * self.h + self.skin) * np.array([0.5, 1.0, 1.0])
+        self._x_ref = None
+        self._lists = np.zeros((state.n, 64), np.int32)
+        self._count = np.zeros(state.n, np.int64)
+        self.rebuilds = 0
         self.w_dp = kernels.w(self.kid, spacing, self.h)
         self.lost_radius = lost_radius
         self.centre = state.x.mean(axis=0)
@@ -156,19 +164,21 @@ class SPHSolver:
 
     # -- rates ---------------------------------------------------------------------------------
     def evaluate(self):
-        """Sort by cell and compute a, drho/dt, de/dt and grad v at the current state."""
+        """Compute a, drho/dt, de/dt and grad v at the current state; first re-sort by cell and
+        rebuild the neighbour lists if the particles have moved by half the skin. Returns the
+        permutation applied (the identity between rebuilds)."""
         st = self.state
         self.check()
-        perm, start, cc, nx, ny, nz, _, dense = cell_sort(st.x, self.cell, MAX_ROWS)
-        if len(perm) != st.n:
-            raise Divergence(f"particles spread over more than {MAX_ROWS} rows of cells of {self.cell[1]:.3g} m "
-                             f"at t = {st.t:.6g} s")
-        st.permute(perm)
+        if (self._x_ref is None or self._x_ref.shape != st.x.shape
+                or 2.0 * spread(st.x, self._x_ref) > self.skin):
+            perm = self._rebuild()
+        else:
+            perm = self._identity
         pack(st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params, self.num.tension_cutoff,
              self._rec, st.p, st.c)
         t0 = time.perf_counter()
-        self.pairs = interact(self._rec, st.x, start, dense, cc, nx, ny, nz, *self.reach, self.h, self.kid,
-                              self.num.alpha, self.num.beta, self.num.delta * self.h * self.c0,
+        self.pairs = interact(self._rec, st.x, self._lists, self._count, self.h, self.kid, self.num.alpha,
+                              self.num.beta, self.num.delta * self.h * self.c0,
                               self.num.artificial_stress, self.w_dp, self.strength_id == IEPH,
                               self.strength_params[0] if self.strength_id == FLUID else 0.0,
                               self._bufs, self._scratch, self._index, self._out)
@@ -176,6 +186,29 @@ class SPHSolver:
         out = self._out
         st.drho, st.de, st.gradv = out[:, 0], out[:, 4], out[:, 5:14]  # views, valid until the next call
         leapfrog.accelerations(out, st.f_ext, st.m, st.a)
+        return perm
+
+    def _rebuild(self):
+        """Sort the particles by cell and build the half lists of reach 2h + skin."""
+        st = self.state
+        perm, start, cc, nx, ny, nz, _, dense = cell_sort(st.x, self.cell, MAX_ROWS)
+        if len(perm) != st.n:
+            raise Divergence(f"particles spread over more than {MAX_ROWS} rows of cells of {self.cell[1]:.3g} m "
+                             f"at t = {st.t:.6g} s")
+        st.permute(perm)
+        if len(self._count) != st.n:
+            self._count = np.zeros(st.n, np.int64)
+            self._lists = np.zeros((st.n, self._lists.shape[1]), np.int32)
+        rc = 2.0 * self.h + self.skin
+        while True:
+            largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, rc, 16 * numba.get_num_threads(),
+                                 self._lists, self._count)
+            if largest <= self._lists.shape[1]:
+                break
+            self._lists = np.zeros((st.n, int(1.25 * largest) + 8), np.int32)
+        self._x_ref = st.x.copy()
+        self._identity = np.arange(st.n)
+        self.rebuilds += 1
         return perm
 
     def check(self):

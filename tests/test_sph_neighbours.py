@@ -38,3 +38,30 @@ def test_pair_count_equals_brute_force(kind):
     assert np.all(np.diff(cc[:, 0] + nx * (cc[:, 1] + ny * cc[:, 2])) >= 0)   # sorted by cell
     print(f"{kind}: {s.pairs} ordered pairs, grid {nx} x {ny} x {nz} = {nx * ny * nz} cells "
           f"in {ny * nz} rows")
+
+
+def test_verlet_lists_stay_complete_between_rebuilds():
+    """A jittered lattice block with random velocities of 20 m/s: at every
+    step the pairs computed equal the brute-force count, the lists are renewed only when the
+    particles have moved towards each other by the skin, and between renewals the particle order
+    does not change."""
+    rng = np.random.default_rng(11)
+    g = (np.arange(12) + 0.5) * DX
+    x = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T + rng.normal(0, 0.05 * DX, (1728, 3))
+    st = ParticleState(x=x, v=rng.normal(0, 20.0, (1728, 3)), m=np.full(1728, 1000.0 * DX ** 3),
+                       rho=np.full(1728, 1000.0))
+    s = SPHSolver(st, Polynomial.linear(1000.0, 2.25e9), Fluid(1e-3), Numerics(), DX, lost_radius=10.0)
+    steps = 0
+    for _ in range(60):
+        ids = st.ids.copy()
+        rebuilds = s.rebuilds
+        dt = s.stable_dt()
+        s.drift(dt)
+        s.kick(dt)
+        steps += 1
+        brute = 2 * len(cKDTree(st.x).query_pairs(2.0 * s.h * (1 - 1e-12)))
+        assert s.pairs == brute
+        if s.rebuilds == rebuilds:
+            assert np.array_equal(st.ids, ids)
+    print(f"{s.rebuilds} list renewals in {steps} steps")
+    assert 2 < s.rebuilds < steps        # renewed, but not at every step
