@@ -29,7 +29,9 @@ scratch of one row per field, and the pair terms are computed over that scratch,
 branches, so that the compiler vectorises them (the kernel, the viscosity switch v.r < 0 and the
 artificial stress are written with min/max); (3) the j halves of the results are added to the
 buffer. The batch size is a compile-time constant, so that the scratch rows lie at constant
-distances and the vectoriser needs no run-time alias checks.
+distances and the vectoriser needs no run-time alias checks. A bird with a deviatoric stress
+(15 terms per pair with the velocity gradient) takes pass (2) as one scalar loop that adds each
+pair to both sides directly, which measured faster than the scratch for it.
 """
 import numpy as np
 from numba import njit, prange
@@ -48,10 +50,10 @@ DIF, L0 = 5, 6
 
 BATCH = 64      # neighbours per batch (compile-time: fixed offsets between the scratch rows)
 # scratch rows (each BATCH long): gathered neighbour fields ...
-GX, GV, GRHO, GPR2, GC, GVOL, GIRHO, GS = 0, 3, 6, 7, 8, 9, 10, 11
+GX, GV, GRHO, GPR2, GC, GVOL, GIRHO = 0, 3, 6, 7, 8, 9, 10
 # ... and per-pair results
-OFV, OT, OHV, ODR, OQ = 17, 18, 21, 22, 23
-SCRATCH_ROWS = 32
+OFV, OT, OHV, ODR = 11, 12, 15, 16
+SCRATCH_ROWS = 17
 
 
 @njit(fastmath=True, error_model="numpy", cache=True, inline="always")
@@ -76,8 +78,9 @@ def _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta):
-    """Compute the ``m`` pairs (i, idx[:m]) and add them to both sides in ``buf``."""
+def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta):
+    """Compute the ``m`` pairs (i, idx[:m]) of a bird without strength and add them to both sides
+    in ``buf``: gather into the scratch, a vectorised loop over it, the j halves."""
     sd = 1.0 / (h * h * h * h)
     sw_dp = 1.0 / (h * h * h * w_dp)
     eps2 = 0.01 * h * h
@@ -88,129 +91,42 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, str
             scr[(GX + d) * B + k] = pos[j, d]
         for c in range(8):
             scr[(GV + c) * B + k] = rec[j, V + c]
-    if strength:
-        for k in range(m):
-            j = idx[k]
-            for c in range(6):
-                scr[(GS + c) * B + k] = rec[j, S + c]
     xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
     vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
     rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
     drho = dif = ax = ay = az = de = 0.0
-    if not strength:
-        for k in range(m):                              # (2) pair terms, vectorised
-            dx = xi - scr[GX * B + k]
-            dy = yi - scr[(GX + 1) * B + k]
-            dz = zi - scr[(GX + 2) * B + k]
-            vx = vxi - scr[GV * B + k]
-            vy = vyi - scr[(GV + 1) * B + k]
-            vz = vzi - scr[(GV + 2) * B + k]
-            rhoj = scr[GRHO * B + k]
-            fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
-                                         vz, rhoi, rhoj, iri, scr[GIRHO * B + k], pri, scr[GPR2 * B + k], ci,
-                                         scr[GC * B + k])
-            fv = fac * vdotr
-            sf = scal * fac
-            tx = sf * dx - kv * vx
-            ty = sf * dy - kv * vy
-            tz = sf * dz - kv * vz
-            hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz))
-            dr = 2.0 * (rhoj - rhoi) * fac
-            vj = scr[GVOL * B + k]
-            mj = vj * rhoj
-            drho += mj * fv
-            dif -= dr * vj
-            ax -= mj * tx
-            ay -= mj * ty
-            az -= mj * tz
-            de += mj * hv
-            scr[OFV * B + k] = fv
-            scr[OT * B + k] = tx
-            scr[(OT + 1) * B + k] = ty
-            scr[(OT + 2) * B + k] = tz
-            scr[OHV * B + k] = hv
-            scr[ODR * B + k] = dr
-    else:
-        sixx, siyy, sizz = rec[i, S], rec[i, S + 1], rec[i, S + 2]
-        siyz, sixz, sixy = rec[i, S + 3], rec[i, S + 4], rec[i, S + 5]
-        l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = l8 = 0.0
-        for k in range(m):                              # (2) pair terms with the deviatoric stress
-            dx = xi - scr[GX * B + k]
-            dy = yi - scr[(GX + 1) * B + k]
-            dz = zi - scr[(GX + 2) * B + k]
-            vx = vxi - scr[GV * B + k]
-            vy = vyi - scr[(GV + 1) * B + k]
-            vz = vzi - scr[(GV + 2) * B + k]
-            rhoj = scr[GRHO * B + k]
-            fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
-                                         vz, rhoi, rhoj, iri, scr[GIRHO * B + k], pri, scr[GPR2 * B + k], ci,
-                                         scr[GC * B + k])
-            gx = fac * dx
-            gy = fac * dy
-            gz = fac * dz
-            sxx = sixx + scr[GS * B + k]
-            syy = siyy + scr[(GS + 1) * B + k]
-            szz = sizz + scr[(GS + 2) * B + k]
-            syz = siyz + scr[(GS + 3) * B + k]
-            sxz = sixz + scr[(GS + 4) * B + k]
-            sxy = sixy + scr[(GS + 5) * B + k]
-            fx = sxx * gx + sxy * gy + sxz * gz
-            fy = sxy * gx + syy * gy + syz * gz
-            fz = sxz * gx + syz * gy + szz * gz
-            fv = fac * vdotr
-            tx = scal * gx - kv * vx - fx
-            ty = scal * gy - kv * vy - fy
-            tz = scal * gz - kv * vz - fz
-            hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz) - (vx * fx + vy * fy + vz * fz))
-            dr = 2.0 * (rhoj - rhoi) * fac
-            vj = scr[GVOL * B + k]
-            mj = vj * rhoj
-            drho += mj * fv
-            dif -= dr * vj
-            ax -= mj * tx
-            ay -= mj * ty
-            az -= mj * tz
-            de += mj * hv
-            q0, q1, q2 = vx * gx, vx * gy, vx * gz
-            q3, q4, q5 = vy * gx, vy * gy, vy * gz
-            q6, q7, q8 = vz * gx, vz * gy, vz * gz
-            l0 -= vj * q0
-            l1 -= vj * q1
-            l2 -= vj * q2
-            l3 -= vj * q3
-            l4 -= vj * q4
-            l5 -= vj * q5
-            l6 -= vj * q6
-            l7 -= vj * q7
-            l8 -= vj * q8
-            scr[OFV * B + k] = fv
-            scr[OT * B + k] = tx
-            scr[(OT + 1) * B + k] = ty
-            scr[(OT + 2) * B + k] = tz
-            scr[OHV * B + k] = hv
-            scr[ODR * B + k] = dr
-            scr[OQ * B + k] = q0
-            scr[(OQ + 1) * B + k] = q1
-            scr[(OQ + 2) * B + k] = q2
-            scr[(OQ + 3) * B + k] = q3
-            scr[(OQ + 4) * B + k] = q4
-            scr[(OQ + 5) * B + k] = q5
-            scr[(OQ + 6) * B + k] = q6
-            scr[(OQ + 7) * B + k] = q7
-            scr[(OQ + 8) * B + k] = q8
-        buf[i, L0] += l0
-        buf[i, L0 + 1] += l1
-        buf[i, L0 + 2] += l2
-        buf[i, L0 + 3] += l3
-        buf[i, L0 + 4] += l4
-        buf[i, L0 + 5] += l5
-        buf[i, L0 + 6] += l6
-        buf[i, L0 + 7] += l7
-        buf[i, L0 + 8] += l8
-        for k in range(m):
-            j = idx[k]
-            for c in range(9):
-                buf[j, L0 + c] -= vi * scr[(OQ + c) * B + k]
+    for k in range(m):                                  # (2) pair terms, vectorised
+        dx = xi - scr[GX * B + k]
+        dy = yi - scr[(GX + 1) * B + k]
+        dz = zi - scr[(GX + 2) * B + k]
+        vx = vxi - scr[GV * B + k]
+        vy = vyi - scr[(GV + 1) * B + k]
+        vz = vzi - scr[(GV + 2) * B + k]
+        rhoj = scr[GRHO * B + k]
+        fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
+                                     vz, rhoi, rhoj, iri, scr[GIRHO * B + k], pri, scr[GPR2 * B + k], ci,
+                                     scr[GC * B + k])
+        fv = fac * vdotr
+        sf = scal * fac
+        tx = sf * dx - kv * vx
+        ty = sf * dy - kv * vy
+        tz = sf * dz - kv * vz
+        hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz))
+        dr = 2.0 * (rhoj - rhoi) * fac
+        vj = scr[GVOL * B + k]
+        mj = vj * rhoj
+        drho += mj * fv
+        dif -= dr * vj
+        ax -= mj * tx
+        ay -= mj * ty
+        az -= mj * tz
+        de += mj * hv
+        scr[OFV * B + k] = fv
+        scr[OT * B + k] = tx
+        scr[(OT + 1) * B + k] = ty
+        scr[(OT + 2) * B + k] = tz
+        scr[OHV * B + k] = hv
+        scr[ODR * B + k] = dr
     mi = vi * rhoi
     for k in range(m):                                  # (3) the j halves
         j = idx[k]
@@ -226,6 +142,73 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, str
     buf[i, 3] += az
     buf[i, 4] += de
     buf[i, DIF] += dif
+
+
+@njit(fastmath=True, error_model="numpy", cache=True)
+def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, w_dp, eta):
+    """The same for a bird with a deviatoric stress (and so the velocity gradient): one scalar
+    loop that adds each pair to both sides at once (the 15 terms per pair do not pay for a
+    vectorised pass through the scratch); ``acc`` (BUF_WIDTH or more) takes i's sums."""
+    sd = 1.0 / (h * h * h * h)
+    sw_dp = 1.0 / (h * h * h * w_dp)
+    eps2 = 0.01 * h * h
+    xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+    vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
+    rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
+    mi = vi * rhoi
+    acc[:BUF_WIDTH] = 0.0
+    for k in range(m):
+        j = idx[k]
+        dx = xi - pos[j, 0]
+        dy = yi - pos[j, 1]
+        dz = zi - pos[j, 2]
+        vx = vxi - rec[j, V]
+        vy = vyi - rec[j, V + 1]
+        vz = vzi - rec[j, V + 2]
+        rhoj = rec[j, RHO]
+        fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
+                                     vz, rhoi, rhoj, iri, rec[j, IRHO], pri, rec[j, PR2], ci, rec[j, C])
+        gx = fac * dx
+        gy = fac * dy
+        gz = fac * dz
+        sxx = rec[i, S] + rec[j, S]
+        syy = rec[i, S + 1] + rec[j, S + 1]
+        szz = rec[i, S + 2] + rec[j, S + 2]
+        syz = rec[i, S + 3] + rec[j, S + 3]
+        sxz = rec[i, S + 4] + rec[j, S + 4]
+        sxy = rec[i, S + 5] + rec[j, S + 5]
+        fx = sxx * gx + sxy * gy + sxz * gz
+        fy = sxy * gx + syy * gy + syz * gz
+        fz = sxz * gx + syz * gy + szz * gz
+        fv = fac * vdotr
+        t0 = scal * gx - kv * vx - fx
+        t1 = scal * gy - kv * vy - fy
+        t2 = scal * gz - kv * vz - fz
+        hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz) - (vx * fx + vy * fy + vz * fz))
+        dr = 2.0 * (rhoj - rhoi) * fac
+        vj = rec[j, VOL]
+        mj = vj * rhoj
+        acc[0] += mj * fv
+        acc[1] -= mj * t0
+        acc[2] -= mj * t1
+        acc[3] -= mj * t2
+        acc[4] += mj * hv
+        acc[DIF] -= dr * vj
+        buf[j, 0] += mi * fv
+        buf[j, 1] += mi * t0
+        buf[j, 2] += mi * t1
+        buf[j, 3] += mi * t2
+        buf[j, 4] += mi * hv
+        buf[j, DIF] += vi * dr
+        v3 = (vx, vy, vz)
+        g3 = (gx, gy, gz)
+        for a in range(3):
+            for b in range(3):
+                q = v3[a] * g3[b]
+                acc[L0 + 3 * a + b] -= vj * q
+                buf[j, L0 + 3 * a + b] -= vi * q
+    for c in range(BUF_WIDTH - 1):
+        buf[i, c] += acc[c]
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
@@ -246,10 +229,16 @@ def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, st
             idx[m] = j                                  # kept only if inside (no branch)
             m += dx * dx + dy * dy + dz * dz < support2
             if m == BATCH:
-                _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta)
+                if strength:
+                    _flush_strength(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
+                else:
+                    _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
                 total += 2 * m
                 m = 0
-        _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, strength, eta)
+        if strength:
+            _flush_strength(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
+        else:
+            _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
         total += 2 * m
     return total
 
