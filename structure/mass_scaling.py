@@ -71,6 +71,22 @@ def columns(X, axis=(0.0, 0.0, 1.0), tol: float | None = None, radial: bool = Fa
     return start, order.astype(np.int64)
 
 
+@njit(cache=True, inline="always")
+def _column_moments(x, start, nodes, mass, free, c, k):
+    """Over the free DOFs of component k in column c: (sum m, sum m x, sum m x^2)."""
+    mt = 0.0
+    p = 0.0
+    q = 0.0
+    for j in range(start[c], start[c + 1]):
+        i = 3 * nodes[j] + k
+        if free[i] > 0.0:
+            m = mass[nodes[j]]
+            mt += m
+            p += m * x[i]
+            q += m * x[i] * x[i]
+    return mt, p, q
+
+
 @njit(cache=True)
 def blend(acc, start, nodes, mass, free, beta):
     """acc (flat 3n, = f / m on free DOFs) <- M_s^-1 f, column by column, in place."""
@@ -79,14 +95,7 @@ def blend(acc, start, nodes, mass, free, beta):
         if start[c + 1] - start[c] < 2:
             continue
         for k in range(3):
-            mt = 0.0
-            s = 0.0
-            for j in range(start[c], start[c + 1]):
-                i = 3 * nodes[j] + k
-                if free[i] > 0.0:
-                    m = mass[nodes[j]]
-                    mt += m
-                    s += m * acc[i]
+            mt, s, _ = _column_moments(acc, start, nodes, mass, free, c, k)
             if mt > 0.0:
                 ab = beta * s / mt
                 for j in range(start[c], start[c + 1]):
@@ -101,16 +110,7 @@ def kinetic_energy(v, start, nodes, mass, free, beta):
     ke = 0.0
     for c in range(start.shape[0] - 1):
         for k in range(3):
-            mt = 0.0
-            p = 0.0
-            q = 0.0
-            for j in range(start[c], start[c + 1]):
-                i = 3 * nodes[j] + k
-                if free[i] > 0.0:
-                    m = mass[nodes[j]]
-                    mt += m
-                    p += m * v[i]
-                    q += m * v[i] * v[i]
+            mt, p, q = _column_moments(v, start, nodes, mass, free, c, k)
             if mt > 0.0:
                 ke += 0.5 * ((1.0 + beta) * q - beta * p * p / mt)
     return ke
@@ -126,10 +126,7 @@ def inverse_sqrt(y, start, nodes, mass, free, beta, out):
         out[i] = y[i] * free[i]
     for c in range(start.shape[0] - 1):
         for k in range(3):
-            mt = 0.0
-            for j in range(start[c], start[c + 1]):
-                if free[3 * nodes[j] + k] > 0.0:
-                    mt += mass[nodes[j]]
+            mt = _column_moments(y, start, nodes, mass, free, c, k)[0]
             if mt <= 0.0:
                 continue
             qy = 0.0
