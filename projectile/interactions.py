@@ -228,18 +228,13 @@ def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, st
             dz = zi - pos[j, 2]
             idx[m] = j                                  # kept only if inside (no branch)
             m += dx * dx + dy * dy + dz * dz < support2
-            if m == BATCH:
+            if m == BATCH or k == count[i] - 1:     # a full batch, or i's last neighbour
                 if strength:
                     _flush_strength(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
                 else:
                     _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
                 total += 2 * m
                 m = 0
-        if strength:
-            _flush_strength(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
-        else:
-            _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
-        total += 2 * m
     return total
 
 

@@ -136,8 +136,9 @@ class SPHSolver:
         # (rc spans two cells along a row, one across), renewed once the particles have moved
         # towards each other by the skin
         self.skin = SKIN * self.h
+        self.rc = 2.0 * self.h + self.skin
         self.reach = (2, 1)
-        self.cell = (2.0 * self.h + self.skin) * np.array([0.5, 1.0, 1.0])
+        self.cell = self.rc * np.array([0.5, 1.0, 1.0])
         self._x_ref = None
         self._lists = np.zeros((state.n, 64), np.int32)
         self._count = np.zeros(state.n, np.int64)
@@ -199,10 +200,9 @@ class SPHSolver:
         if len(self._count) != st.n:
             self._count = np.zeros(st.n, np.int64)
             self._lists = np.zeros((st.n, self._lists.shape[1]), np.int32)
-        rc = 2.0 * self.h + self.skin
         while True:
-            largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, rc, 16 * numba.get_num_threads(),
-                                 self._lists, self._count)
+            largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, self.rc,
+                                 16 * numba.get_num_threads(), self._lists, self._count)
             if largest <= self._lists.shape[1]:
                 break
             self._lists = np.zeros((st.n, int(1.25 * largest) + 8), np.int32)
