@@ -22,13 +22,14 @@ For particle i and neighbours j (r_ij = x_i - x_j, v_ij = v_i - v_j, grad W = dW
 
 How the loop is laid out (particles sorted by cell, see ``neighbours``): each pair (i, j > i) is
 computed once and its result added to both particles (half lists, one accumulation buffer per
-worker). For one particle i the work runs in batches of up to ``BATCH`` neighbours, in three
-passes: (1) the distance test over i's Verlet list (reach 2h plus a skin), which compacts the
-indices of the neighbours within 2h without branches; (2) their data is copied into a per-worker
-scratch of one row per field, and the pair terms are computed over that scratch, without
-branches, so that the compiler vectorises them (the kernel, the viscosity switch v.r < 0 and the
-artificial stress are written with min/max); (3) the j halves of the results are added to the
-buffer. The batch size is a compile-time constant, so that the scratch rows lie at constant
+worker). For one particle i the work runs in passes: (1) the distance test over i's Verlet list
+(reach 2h plus a skin), then, in a loop of its own, the compaction of the indices of the
+neighbours within 2h without branches (in one loop each store address waits on a distance test:
+measured 1.8x slower); in batches of up to ``BATCH`` of them, (2) their data is copied into a
+per-worker scratch of one row per field, and the pair terms are computed over that scratch,
+without branches, so that the compiler vectorises them (the kernel, the viscosity switch v.r < 0
+and the artificial stress are written with min/max); (3) the j halves of the results are added to
+the buffer. The batch size is a compile-time constant, so that the scratch rows lie at constant
 distances and the vectoriser needs no run-time alias checks. A bird with a deviatoric stress
 (15 terms per pair with the velocity gradient) takes pass (2) as one scalar loop that adds each
 pair to both sides directly, which measured faster than the scratch for it.
@@ -44,8 +45,10 @@ V, RHO, PR2, C, VOL, IRHO, S = 0, 3, 4, 5, 6, 7, 8
 REC_WIDTH = 16
 # output columns: drho, a (3), de, L (9)
 OUT_WIDTH = 14
-# accumulation buffer columns: drho, a (3), de, diffusion sum, L (9), pad (128-byte rows)
+# accumulation buffer columns: drho, a (3), de, diffusion sum, L (9), pad (128-byte rows); a bird
+# without strength needs no L, and its buffer's 64-byte rows halve the memory the j halves touch
 BUF_WIDTH = 16
+FLUID_BUF_WIDTH = 8
 DIF, L0 = 5, 6
 
 BATCH = 64      # neighbours per batch (compile-time: fixed offsets between the scratch rows)
@@ -212,41 +215,45 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, strength, eta, buf, scr, idx):
+def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, strength, eta, buf, scr, keep, near):
     """Every pair (i, j) of the half lists with i in [i0, i1) and r_ij < 2h; both halves go to this
-    worker's ``buf``; ``scr`` and ``idx`` are the worker's scratch and batch indices. Returns the
-    number of ordered interactions computed (two per pair)."""
+    worker's ``buf``; ``scr`` is the worker's batch scratch, ``keep`` and ``near`` (a list's
+    length) its distance test and compacted list. Returns the number of ordered interactions
+    computed (two per pair)."""
     support2 = 4.0 * h * h
     total = 0
     for i in range(i0, i1):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-        m = 0
-        for k in range(count[i]):                       # (1) distance test and compaction
+        ci = count[i]
+        for k in range(ci):                             # (1) distance test ...
             j = lists[i, k]
             dx = xi - pos[j, 0]
             dy = yi - pos[j, 1]
             dz = zi - pos[j, 2]
-            idx[m] = j                                  # kept only if inside (no branch)
-            m += dx * dx + dy * dy + dz * dz < support2
-            if m == BATCH or k == count[i] - 1:     # a full batch, or i's last neighbour
-                if strength:
-                    _flush_strength(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
-                else:
-                    _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
-                total += 2 * m
-                m = 0
+            keep[k] = dx * dx + dy * dy + dz * dz < support2
+        m = 0
+        for k in range(ci):                             # ... and compaction, without a branch
+            near[m] = lists[i, k]
+            m += keep[k]
+        for k0 in range(0, m, BATCH):
+            nb = min(BATCH, m - k0)
+            if strength:
+                _flush_strength(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
+            else:
+                _flush(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
+        total += 2 * m
     return total
 
 
 @njit(parallel=True, fastmath=True, error_model="numpy", cache=True)
 def interact(rec, pos, lists, count, h, kid, alpha, beta, delta_hc0, eps_as, w_dp, strength, eta, bufs, scratch,
-             index, out):
+             out):
     """Rates of all particles into ``out`` (n, OUT_WIDTH) from the half lists ``lists[i, :count[i]]``
-    (``neighbours.half_lists``, built with a reach above 2h); ``bufs`` (n_workers, n, BUF_WIDTH)
-    holds one accumulation buffer per parallel worker, ``scratch`` (n_workers, SCRATCH_ROWS BATCH)
-    and ``index`` (n_workers, BATCH) their batch space. The particles are cut into 16 blocks per
-    worker, dealt out round-robin, so that workers share the dense and the sparse parts of the
-    bird alike. Returns the ordered interactions computed."""
+    (``neighbours.half_lists``, built with a reach above 2h); ``bufs`` (n_workers, n, width) holds
+    one accumulation buffer per parallel worker (BUF_WIDTH columns for a bird with strength,
+    FLUID_BUF_WIDTH without), ``scratch`` (n_workers, SCRATCH_ROWS BATCH) their batch space. The
+    particles are cut into 16 blocks per worker, dealt out round-robin, so that workers share the
+    dense and the sparse parts of the bird alike. Returns the ordered interactions computed."""
     n = rec.shape[0]
     nchunk = bufs.shape[0]
     nblock = 16 * nchunk
@@ -254,9 +261,11 @@ def interact(rec, pos, lists, count, h, kid, alpha, beta, delta_hc0, eps_as, w_d
     used = BUF_WIDTH - 1 if strength else DIF + 1  # drho, a, de, diffusion (+ grad v)
     for t in prange(nchunk):
         bufs[t, :, :used] = 0.0
+        keep = np.empty(lists.shape[1], np.int64)
+        near = np.empty(lists.shape[1], np.int64)
         for b in range(t, nblock, nchunk):
             counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, lists, count, h, kid, alpha, beta,
-                                eps_as, w_dp, strength, eta, bufs[t], scratch[t], index[t])
+                                eps_as, w_dp, strength, eta, bufs[t], scratch[t], keep, near)
     for i in prange(n):
         for k in range(5):
             acc = 0.0

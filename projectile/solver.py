@@ -20,8 +20,8 @@ from numba import njit, prange
 
 from . import kernels, leapfrog
 from .eos import pressure_sound
-from .interactions import (BATCH, BUF_WIDTH, C, IRHO, OUT_WIDTH, PR2, REC_WIDTH, RHO, S, SCRATCH_ROWS, V, VOL,
-                           interact)
+from .interactions import (BATCH, BUF_WIDTH, C, FLUID_BUF_WIDTH, IRHO, OUT_WIDTH, PR2, REC_WIDTH, RHO, S,
+                           SCRATCH_ROWS, V, VOL, interact)
 from .neighbours import cell_sort, half_lists, spread
 from .state import ParticleState
 from .strength import FLUID, IEPH, update_deviatoric
@@ -73,23 +73,28 @@ class Numerics:
 
 
 @njit(parallel=True, cache=True)
-def pack(v, m, rho, e, s, eos_id, eos_params, p_cut, rec, p, c):
+def pack(v, m, rho, e, s, eos_id, eos_params, p_cut, strength, rec, p, c):
+    """Pressure and sound speed from the EOS (P held at the tension cut-off ``p_cut``) and each
+    particle's record for the pair loop (``interactions``: v, rho, P/rho^2, c, m/rho, 1/rho and,
+    with ``strength``, s/rho^2)."""
     for i in prange(v.shape[0]):
         P, ci = pressure_sound(eos_id, eos_params, rho[i], e[i])
         if P < p_cut:
             P = p_cut
         p[i] = P
         c[i] = ci
-        ir2 = 1.0 / (rho[i] * rho[i])
+        irho = 1.0 / rho[i]
+        ir2 = irho * irho
         for d in range(3):
             rec[i, V + d] = v[i, d]
         rec[i, RHO] = rho[i]
         rec[i, PR2] = P * ir2
         rec[i, C] = ci
-        rec[i, IRHO] = 1.0 / rho[i]
-        for k in range(6):
-            rec[i, S + k] = s[i, k] * ir2
-        rec[i, VOL] = m[i] / rho[i]
+        rec[i, VOL] = m[i] * irho
+        rec[i, IRHO] = irho
+        if strength:
+            for k in range(6):
+                rec[i, S + k] = s[i, k] * ir2
 
 
 @njit(cache=True)
@@ -156,9 +161,9 @@ class SPHSolver:
         self._out = np.zeros((state.n, OUT_WIDTH))
         self._rec = np.zeros((state.n, REC_WIDTH))
         workers = numba.get_num_threads()
-        self._bufs = np.zeros((workers, state.n, BUF_WIDTH))
+        width = BUF_WIDTH if self.strength_id == IEPH else FLUID_BUF_WIDTH
+        self._bufs = np.zeros((workers, state.n, width))
         self._scratch = np.zeros((workers, SCRATCH_ROWS * BATCH))
-        self._index = np.zeros((workers, BATCH), np.int64)
         self._x_old = np.empty_like(state.x)
         self._a_other = np.empty_like(state.x)
         self.evaluate()
@@ -176,13 +181,13 @@ class SPHSolver:
         else:
             perm = self._identity
         pack(st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params, self.num.tension_cutoff,
-             self._rec, st.p, st.c)
+             self.strength_id == IEPH, self._rec, st.p, st.c)
         t0 = time.perf_counter()
         self.pairs = interact(self._rec, st.x, self._lists, self._count, self.h, self.kid, self.num.alpha,
                               self.num.beta, self.num.delta * self.h * self.c0,
                               self.num.artificial_stress, self.w_dp, self.strength_id == IEPH,
                               self.strength_params[0] if self.strength_id == FLUID else 0.0,
-                              self._bufs, self._scratch, self._index, self._out)
+                              self._bufs, self._scratch, self._out)
         self.last_pair_time = time.perf_counter() - t0
         out = self._out
         st.drho, st.de, st.gradv = out[:, 0], out[:, 4], out[:, 5:14]  # views, valid until the next call
