@@ -137,13 +137,12 @@ class SPHSolver:
         self.kid = kernels.kernel_id(numerics.kernel)
         self.spacing = spacing
         self.h = numerics.hdx * spacing
-        # Verlet lists of reach rc = (2 + SKIN) h, built from cells rc/2 long in x and rc across
-        # (rc spans two cells along a row, one across), renewed once the particles have moved
-        # towards each other by the skin
+        # Verlet lists of reach rc = (2 + SKIN) h, built from cubic cells rc/2 wide (rc spans
+        # two cells each way), renewed once the particles have moved towards each other by the skin
         self.skin = SKIN * self.h
         self.rc = 2.0 * self.h + self.skin
-        self.reach = (2, 1)
-        self.cell = self.rc * np.array([0.5, 1.0, 1.0])
+        self.reach = (2, 2)
+        self.cell = np.full(3, 0.5 * self.rc)
         self._x_ref = None
         self._lists = np.zeros((state.n, 64), np.int32)
         self._count = np.zeros(state.n, np.int64)
