@@ -4,10 +4,9 @@
 
 M the row-sum lumped mass, K the linear-elastic stiffness of the elastic regions plus ties and
 springs, f_c the internal-force contributors (nonlinear regions, issue 4), stepped by velocity
-Verlet (``kernels.py``). The stable step is estimated from the operators: the largest eigenvalue
-of M^-1 K by Lanczos (scipy ``eigsh``), dt_c = 2 / omega_max (sqrt(1 + xi^2) - xi) with the
-damping ratio xi at omega_max (Belytschko et al. 2014, sec. 6.3), and the contributors' own
-steps, times ``safety`` (no linear K at all: the contributors' steps alone, no Lanczos).
+Verlet (``kernels.py``). The stable step is estimated from the operators (``stable_step.py``:
+the largest eigenvalue of M^-1 K by Lanczos, with damping, and the contributors' own steps),
+times ``safety``.
 
 Two ways to advance: ``step(dt, f)`` holds f over the step (impulse f dt); the two-phase
 ``predict(dt)`` (half kick with the last step's forces, drift) + ``correct(dt, f_new)`` (internal
@@ -27,18 +26,17 @@ Units: SI. Node arrays are (n_nodes, 3); ``x = X + u``.
 """
 from __future__ import annotations
 
-import math
 from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import LinearOperator, eigsh
 
 from . import kernels
 from .accounting import MassEnergyAccount
 from .assembly import HEX_FACES, Discretization
 from .boundary import Rayleigh, spring_matrix, tie_matrix, tributary_area
 from .linear_elastic import ElasticMaterial, get_material
+from .stable_step import critical_step
 
 try:    # scipy's own CSR kernel (what K @ x runs), writing into a preallocated vector
     from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
@@ -216,40 +214,14 @@ class Structure(MassEnergyAccount):
 
     # -- stepping ---------------------------------------------------------------------
     def stable_dt(self) -> float:
-        """Stable time step [s] from the operators (see module docstring), cached until
-        ``invalidate_stable_dt`` (or a mass change); ``inf`` with no stiffness at all."""
+        """Stable time step [s] from the operators (``stable_step.critical_step`` times
+        ``safety``), cached until ``invalidate_stable_dt`` (or a mass change); ``inf`` with no
+        stiffness at all."""
         if self._dt_stable is None:
-            dt, w = math.inf, 0.0
-            sms = self.mass_scaling
-            K, others, stretch = self.K, self.contributors, 1.0
-            if sms is not None:   # one Lanczos over K + the contributors' linearised K, M_s
-                lin = [c for c in self.contributors if hasattr(c, "linearised_stiffness")]
-                for c in lin:
-                    K = K + c.linearised_stiffness()
-                    stretch = min(stretch, c.stretch_factor())
-                others = [c for c in self.contributors if c not in lin]
-            live = self.mass > 0
-            s = np.zeros_like(self.mass)
-            s[live] = 1.0 / np.sqrt(self.mass[live])
-            sf = s * self.free
-            nm, fr = self.node_mass, self.free
-
-            def sim(y):   # the similarity that makes M_s^-1 K symmetric (identity when lumped)
-                return y if sms is None else sms.inverse_sqrt(y, nm, fr)
-
-            def op(y):
-                return sim(sf * (K @ (sf * sim(np.ravel(y)))))
-            v0 = np.random.default_rng(0).random(K.shape[0]) * self.free
-            if K.nnz and np.any(K.data) and np.any(op(v0)):
-                A = LinearOperator(K.shape, dtype=float, matvec=op)
-                lam = eigsh(A, k=1, which="LA", tol=1e-4, return_eigenvectors=False, v0=v0)[0]
-                w = math.sqrt(max(lam, 1e-300))
-                xi = self.damping.alpha / (2 * w) + self.damping.beta * w / 2
-                dt = 2.0 / w * (math.sqrt(1 + xi * xi) - xi) * stretch
-            for c in others:
-                dt = min(dt, c.stable_dt())
+            dt, w = critical_step(self.K, self.mass, self.free, self.damping, self.contributors,
+                                  self.mass_scaling, self.node_mass)
             self._dt_stable = self.safety * dt
-            self.omega_max = w if w > 0 else (2.0 / dt if math.isfinite(dt) else 0.0)
+            self.omega_max = w
         return self._dt_stable
 
     def invalidate_stable_dt(self) -> None:
