@@ -82,6 +82,7 @@ def measure(args, sets):
     warm = time.perf_counter() - t0
     t_pair = t_contact = 0.0
     pairs = 0
+    renewals = solver.rebuilds
     t1 = time.perf_counter()
     for _ in range(args.steps):
         solver.drift(dt)
@@ -93,6 +94,7 @@ def measure(args, sets):
         t_pair += solver.last_pair_time
         pairs += solver.pairs
     total = time.perf_counter() - t1
+    renewals = solver.rebuilds - renewals
     n = st.n
     ps = n * args.steps / total
     print(f"birdstrike ({'peer model' if sets else 'case model'}): {n} particles, {args.steps} steps, {total:.2f} s stepping "
@@ -100,7 +102,8 @@ def measure(args, sets):
     print(f"  {ps / 1e6:.3f} M particle-steps/s, {pairs / total / 1e6:.1f} M pair-evaluations/s "
           f"({pairs / n / args.steps:.1f} neighbours per particle)")
     print(f"  split: pair loop {t_pair / total:.0%}, contact {t_contact / total:.0%}, "
-          f"rest of SPH step {(total - t_pair - t_contact) / total:.0%}")
+          f"rest of SPH step {(total - t_pair - t_contact) / total:.0%} "
+          f"(with {renewals} neighbour-list renewals)")
     return ps, args.steps / total
 
 
