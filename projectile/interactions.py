@@ -40,11 +40,14 @@ from numba import njit, prange
 from .kernels import shape
 
 # record columns: what every neighbour needs fills the first 64-byte line, the deviatoric stress
-# (read only with a strength model) the second. R_i = eps max(-P_i, 0) / rho_i^2 follows from PR2.
+# (read only with a strength model) the second, so a bird without strength has 64-byte records.
+# R_i = eps max(-P_i, 0) / rho_i^2 follows from PR2.
 V, RHO, PR2, C, VOL, IRHO, S = 0, 3, 4, 5, 6, 7, 8
 REC_WIDTH = 16
-# output columns: drho, a (3), de, L (9)
+FLUID_REC_WIDTH = 8
+# output columns: drho, a (3), de, L (9; only with strength)
 OUT_WIDTH = 14
+FLUID_OUT_WIDTH = 5
 # accumulation buffer columns: drho, a (3), de, diffusion sum, L (9), pad (128-byte rows); a bird
 # without strength needs no L, and its buffer's 64-byte rows halve the memory the j halves touch
 BUF_WIDTH = 16
@@ -248,12 +251,14 @@ def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, st
 @njit(parallel=True, fastmath=True, error_model="numpy", cache=True)
 def interact(rec, pos, lists, count, h, kid, alpha, beta, delta_hc0, eps_as, w_dp, strength, eta, bufs, scratch,
              out):
-    """Rates of all particles into ``out`` (n, OUT_WIDTH) from the half lists ``lists[i, :count[i]]``
-    (``neighbours.half_lists``, built with a reach above 2h); ``bufs`` (n_workers, n, width) holds
-    one accumulation buffer per parallel worker (BUF_WIDTH columns for a bird with strength,
-    FLUID_BUF_WIDTH without), ``scratch`` (n_workers, SCRATCH_ROWS BATCH) their batch space. The
-    particles are cut into 16 blocks per worker, dealt out round-robin, so that workers share the
-    dense and the sparse parts of the bird alike. Returns the ordered interactions computed."""
+    """Rates of all particles into ``out`` from the half lists ``lists[i, :count[i]]``
+    (``neighbours.half_lists``, built with a reach above 2h). ``rec`` (n, REC_WIDTH), ``out``
+    (n, OUT_WIDTH) and ``bufs`` (n_workers, n, BUF_WIDTH), one accumulation buffer per parallel
+    worker, for a bird with strength; FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
+    columns without (halving the memory each pass touches). ``scratch`` (n_workers, SCRATCH_ROWS
+    BATCH) is the workers' batch space. The particles are cut into 16 blocks per worker, dealt
+    out round-robin, so that workers share the dense and the sparse parts of the bird alike.
+    Returns the ordered interactions computed."""
     n = rec.shape[0]
     nchunk = bufs.shape[0]
     nblock = 16 * nchunk

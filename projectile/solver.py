@@ -20,8 +20,8 @@ from numba import njit, prange
 
 from . import kernels, leapfrog
 from .eos import pressure_sound
-from .interactions import (BATCH, BUF_WIDTH, C, FLUID_BUF_WIDTH, IRHO, OUT_WIDTH, PR2, REC_WIDTH, RHO, S,
-                           SCRATCH_ROWS, V, VOL, interact)
+from .interactions import (BATCH, BUF_WIDTH, C, FLUID_BUF_WIDTH, FLUID_OUT_WIDTH, FLUID_REC_WIDTH, IRHO,
+                           OUT_WIDTH, PR2, REC_WIDTH, RHO, S, SCRATCH_ROWS, V, VOL, interact)
 from .neighbours import cell_sort, half_lists, spread
 from .state import ParticleState
 from .strength import FLUID, IEPH, update_deviatoric
@@ -157,11 +157,11 @@ class SPHSolver:
                              f"pressure there ({p_floor:.4g} Pa) is above the tension cut-off "
                              f"({numerics.tension_cutoff:.4g} Pa); expected a lower floor")
         self.pairs = 0
-        self._out = np.zeros((state.n, OUT_WIDTH))
-        self._rec = np.zeros((state.n, REC_WIDTH))
+        strong = self.strength_id == IEPH
+        self._out = np.zeros((state.n, OUT_WIDTH if strong else FLUID_OUT_WIDTH))
+        self._rec = np.zeros((state.n, REC_WIDTH if strong else FLUID_REC_WIDTH))
         workers = numba.get_num_threads()
-        width = BUF_WIDTH if self.strength_id == IEPH else FLUID_BUF_WIDTH
-        self._bufs = np.zeros((workers, state.n, width))
+        self._bufs = np.zeros((workers, state.n, BUF_WIDTH if strong else FLUID_BUF_WIDTH))
         self._scratch = np.zeros((workers, SCRATCH_ROWS * BATCH))
         self._x_old = np.empty_like(state.x)
         self._a_other = np.empty_like(state.x)
@@ -189,7 +189,9 @@ class SPHSolver:
                               self._bufs, self._scratch, self._out)
         self.last_pair_time = time.perf_counter() - t0
         out = self._out
-        st.drho, st.de, st.gradv = out[:, 0], out[:, 4], out[:, 5:14]  # views, valid until the next call
+        st.drho, st.de = out[:, 0], out[:, 4]           # views, valid until the next call
+        if out.shape[1] == OUT_WIDTH:
+            st.gradv = out[:, 5:14]                     # (else not computed: zeros)
         leapfrog.accelerations(out, st.f_ext, st.m, st.a)
         return perm
 
