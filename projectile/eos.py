@@ -147,8 +147,21 @@ def _polynomial(p, rho, e):
 @njit(cache=True)
 def _murnaghan(p, rho, e):
     x = rho / p[0]
-    xg = x ** p[2]
+    g = int(p[2])
+    xg = _int_power(x, g) if g == p[2] else x ** p[2]   # Tait's gamma = 7: 4 products, not pow
     return p[1] * (xg - 1.0), p[1] * p[2] * xg / rho, 0.0
+
+
+@njit(cache=True, inline="always")
+def _int_power(x, g):
+    """x^g for an integer g >= 0 by repeated squaring."""
+    r = 1.0
+    while g > 0:
+        if g & 1:
+            r *= x
+        x *= x
+        g >>= 1
+    return r
 
 
 @njit(cache=True)
