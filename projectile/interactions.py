@@ -23,9 +23,10 @@ For particle i and neighbours j (r_ij = x_i - x_j, v_ij = v_i - v_j, grad W = dW
 How the loop is laid out (particles sorted by cell, see ``neighbours``): each pair (i, j > i) is
 computed once and its result added to both particles (half lists, one accumulation buffer per
 worker). For one particle i the work runs in passes: (1) the distance test over i's Verlet list
-(reach 2h plus a skin), then, in a loop of its own, the compaction of the indices of the
-neighbours within 2h without branches (in one loop each store address waits on a distance test:
-measured 1.8x slower); in batches of up to ``BATCH`` of them, (2) their data is copied into a
+(reach 2h plus a skin; the pairs built within 2h minus the skin need none, they are still within
+2h), then, in a loop of its own, the compaction of the indices of the neighbours within 2h
+without branches (in one loop each store address waits on a distance test: measured 1.8x
+slower); in batches of up to ``BATCH`` of them, (2) their data is copied into a
 per-worker scratch of one row per field, and the pair terms are computed over that scratch,
 without branches, so that the compiler vectorises them (the kernel, the viscosity switch v.r < 0
 and the artificial stress are written with min/max); (3) the j halves of the results are added to
@@ -218,7 +219,8 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, strength, eta, buf, scr, keep, near):
+def _chunk(i0, i1, rec, pos, lists, count, inner, h, kid, alpha, beta, eps_as, w_dp, strength, eta, buf, scr, keep,
+           near):
     """Every pair (i, j) of the half lists with i in [i0, i1) and r_ij < 2h; both halves go to this
     worker's ``buf``; ``scr`` is the worker's batch scratch, ``keep`` and ``near`` (a list's
     length) its distance test and compacted list. Returns the number of ordered interactions
@@ -228,14 +230,16 @@ def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, st
     for i in range(i0, i1):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         ci = count[i]
-        for k in range(ci):                             # (1) distance test ...
+        m = inner[i]
+        for k in range(m):                              # (1) the inner pairs, within 2h ...
+            near[k] = lists[i, k]
+        for k in range(m, ci):                          # ... the distance test of the others ...
             j = lists[i, k]
             dx = xi - pos[j, 0]
             dy = yi - pos[j, 1]
             dz = zi - pos[j, 2]
             keep[k] = dx * dx + dy * dy + dz * dz < support2
-        m = 0
-        for k in range(ci):                             # ... and compaction, without a branch
+        for k in range(m, ci):                          # ... and their compaction, without a branch
             near[m] = lists[i, k]
             m += keep[k]
         for k0 in range(0, m, BATCH):
@@ -249,10 +253,11 @@ def _chunk(i0, i1, rec, pos, lists, count, h, kid, alpha, beta, eps_as, w_dp, st
 
 
 @njit(parallel=True, fastmath=True, error_model="numpy", cache=True)
-def interact(rec, pos, lists, count, h, kid, alpha, beta, delta_hc0, eps_as, w_dp, strength, eta, bufs, scratch,
+def interact(rec, pos, lists, count, inner, h, kid, alpha, beta, delta_hc0, eps_as, w_dp, strength, eta, bufs, scratch,
              out):
     """Rates of all particles into ``out`` from the half lists ``lists[i, :count[i]]``
-    (``neighbours.half_lists``, built with a reach above 2h). ``rec`` (n, REC_WIDTH), ``out``
+    (``neighbours.half_lists``, built with a reach above 2h), of which the first ``inner[i]`` are
+    known to lie within 2h. ``rec`` (n, REC_WIDTH), ``out``
     (n, OUT_WIDTH) and ``bufs`` (n_workers, n, BUF_WIDTH), one accumulation buffer per parallel
     worker, for a bird with strength; FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
     columns without (halving the memory each pass touches). ``scratch`` (n_workers, SCRATCH_ROWS
@@ -269,8 +274,8 @@ def interact(rec, pos, lists, count, h, kid, alpha, beta, delta_hc0, eps_as, w_d
         keep = np.empty(lists.shape[1], np.int64)
         near = np.empty(lists.shape[1], np.int64)
         for b in range(t, nblock, nchunk):
-            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, lists, count, h, kid, alpha, beta,
-                                eps_as, w_dp, strength, eta, bufs[t], scratch[t], keep, near)
+            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, lists, count, inner, h, kid, alpha,
+                                beta, eps_as, w_dp, strength, eta, bufs[t], scratch[t], keep, near)
     for i in prange(n):
         for k in range(5):
             acc = 0.0

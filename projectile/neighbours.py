@@ -17,7 +17,8 @@ From the sorted cells, ``half_lists`` builds Verlet lists (Verlet 1967): for eac
 particles after it within a reach rc = 2h + skin. They stay valid, and the particle order fixed,
 until two particles can have closed the skin: ``spread`` bounds that from the displacements since
 the lists were built (2 max |d_i - mean d| >= skin), so a bird in flight, which moves as a
-whole, keeps its lists.
+whole, keeps its lists. The same bound keeps the pairs built closer than 2h - skin within 2h
+until then: each list holds those first, and the pair loop tests the distance of the rest only.
 """
 import math
 
@@ -110,11 +111,12 @@ def row_range(start, cc, row, x0, x1):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, nblock, lists, count):
+def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, r_in, nblock, lists, count, inner):
     """Verlet lists of the sorted particles: ``lists[i, :count[i]]`` are the j > i within ``rc``
     (a half list: each pair once), from the neighbour rows of higher index (``rx`` cells each way
-    along x, ``ryz`` rows each way across) and the own row above i. Returns the largest count;
-    where it exceeds ``lists.shape[1]`` the lists are incomplete and the caller enlarges them.
+    along x, ``ryz`` rows each way across) and the own row above i; the first ``inner[i]`` of them
+    lie within ``r_in``. Returns the largest count; where it exceeds ``lists.shape[1]`` the lists
+    are incomplete and the caller enlarges them.
 
     The particles are cut into ``nblock`` blocks of consecutive particles, so that a block walks its
     rows in order (the sparse grid's windows slide forward along a row)."""
@@ -122,12 +124,14 @@ def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, nblock, lists, coun
     cap = lists.shape[1]
     last = cap - 1
     rc2 = rc * rc
+    rin2 = r_in * r_in
     largest = np.zeros(nblock, np.int64)
     w2 = 2 * ryz + 1
     for b in prange(nblock):
         lo = np.empty(w2 * (ryz + 1), np.int64)   # sliding windows [lo, hi) per neighbour row
         hi = np.empty(w2 * (ryz + 1), np.int64)
         found = np.empty(cap, np.int64)
+        near = np.empty(cap, np.bool_)
         row_i = -1
         for i in range(b * n // nblock, (b + 1) * n // nblock):
             xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
@@ -165,12 +169,20 @@ def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, nblock, lists, coun
                         dx = xi - x[j, 0]
                         dy = yi - x[j, 1]
                         dz = zi - x[j, 2]
+                        d2 = dx * dx + dy * dy + dz * dz
                         found[min(c, last)] = j         # kept only if inside (no branch)
-                        c += dx * dx + dy * dy + dz * dz < rc2
+                        near[min(c, last)] = d2 < rin2
+                        c += d2 < rc2
             count[i] = c
             largest[b] = max(largest[b], c)
+            m = 0
+            for k in range(min(c, cap)):                # the inner ones first, then the rest
+                lists[i, m] = found[k]
+                m += near[k]
+            inner[i] = m
             for k in range(min(c, cap)):
-                lists[i, k] = found[k]
+                lists[i, m] = found[k]
+                m += not near[k]
     return largest.max()
 
 

@@ -146,6 +146,7 @@ class SPHSolver:
         self._x_ref = None
         self._lists = np.zeros((state.n, 64), np.int32)
         self._count = np.zeros(state.n, np.int64)
+        self._inner = np.zeros(state.n, np.int64)
         self.rebuilds = 0
         self.w_dp = kernels.w(self.kid, spacing, self.h)
         self.lost_radius = lost_radius
@@ -182,7 +183,7 @@ class SPHSolver:
         pack(st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params, self.num.tension_cutoff,
              self.strength_id == IEPH, self._rec, st.p, st.c)
         t0 = time.perf_counter()
-        self.pairs = interact(self._rec, st.x, self._lists, self._count, self.h, self.kid, self.num.alpha,
+        self.pairs = interact(self._rec, st.x, self._lists, self._count, self._inner, self.h, self.kid, self.num.alpha,
                               self.num.beta, self.num.delta * self.h * self.c0,
                               self.num.artificial_stress, self.w_dp, self.strength_id == IEPH,
                               self.strength_params[0] if self.strength_id == FLUID else 0.0,
@@ -205,10 +206,11 @@ class SPHSolver:
         st.permute(perm)
         if len(self._count) != st.n:
             self._count = np.zeros(st.n, np.int64)
+            self._inner = np.zeros(st.n, np.int64)
             self._lists = np.zeros((st.n, self._lists.shape[1]), np.int32)
         while True:
-            largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, self.rc,
-                                 16 * numba.get_num_threads(), self._lists, self._count)
+            largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, self.rc, 2.0 * self.h - self.skin,
+                                 16 * numba.get_num_threads(), self._lists, self._count, self._inner)
             if largest <= self._lists.shape[1]:
                 break
             self._lists = np.zeros((st.n, int(1.25 * largest) + 8), np.int32)
