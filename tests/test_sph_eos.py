@@ -10,6 +10,7 @@ CASES = [  # (EOS, sound speed at rho0 implied by the parameters)
     (Polynomial.linear(1000.0, 2.25e9), math.sqrt(2.25e9 / 1000.0)),
     (Polynomial.cubic_from_usup(950.0, 1483.0, 2.0), 1483.0),
     (Murnaghan(1000.0, 128e6, 7.98), math.sqrt(128e6 * 7.98 / 1000.0)),
+    (Murnaghan(1000.0, 1000.0 * 1500.0 ** 2 / 7, 7.0), 1500.0),      # Tait, integral gamma
     (MieGruneisenUsUp(968.0, 1480.0, 0.0, 0.0), 1480.0),
     (MieGruneisenUsUp(1090.0, 1869.0, 0.5072, 0.0), 1869.0),
     (MieGruneisen(950.0, 1438.0, S1=1.92, gamma0=0.1), 1438.0),
@@ -34,6 +35,17 @@ def test_sound_speed_is_isentropic_derivative(eos, c0, mu):
     dpdr = (pressure_sound(eos.eos_id, prm, rho + dr, e)[0] - pressure_sound(eos.eos_id, prm, rho - dr, e)[0]) / (2 * dr)
     dpde = (pressure_sound(eos.eos_id, prm, rho, e + de)[0] - pressure_sound(eos.eos_id, prm, rho, e - de)[0]) / (2 * de)
     assert c**2 == pytest.approx(dpdr + p / rho**2 * dpde, rel=1e-5)
+
+
+@pytest.mark.parametrize("gamma", [7.0, 7.98, 1.0])
+def test_murnaghan_equals_its_closed_form(gamma):
+    """P = k0 ((rho/rho0)^gamma - 1), whether gamma is integral (repeated squaring) or not."""
+    eos = Murnaghan(1000.0, 3.2e8, gamma)
+    for mu in (-0.3, -0.01, 0.0, 0.02, 0.4):
+        rho = 1000.0 * (1 + mu)
+        p, c = pressure_sound(eos.eos_id, eos.params(), rho, 0.0)
+        assert p == pytest.approx(3.2e8 * ((1 + mu) ** gamma - 1.0), rel=1e-13, abs=1e-6)
+        assert c == pytest.approx(math.sqrt(3.2e8 * gamma * (1 + mu) ** gamma / rho), rel=1e-13)
 
 
 @pytest.mark.parametrize("s", [0.0, 0.5072, 1.5])

@@ -40,6 +40,26 @@ def test_pair_count_equals_brute_force(kind):
           f"in {ny * nz} rows")
 
 
+@pytest.mark.parametrize("kind", ["block", "sheet"])
+def test_half_lists_hold_each_pair_once_inner_ones_first(kind):
+    """Right after a build each pair within the list reach rc appears once, in the list of its
+    lower index, and the first ``inner`` entries of a list are those closer than 2h - skin."""
+    x = cloud(kind)
+    st = ParticleState(x=x.copy(), v=np.zeros_like(x), m=np.full(len(x), 1e-3), rho=np.full(len(x), 1000.0))
+    s = SPHSolver(st, Polynomial.linear(1000.0, 2.25e9), Fluid(1e-3), Numerics(), DX, lost_radius=10.0)
+    expected = {tuple(p) for p in cKDTree(st.x).query_pairs(s.rc * (1 - 1e-12))}
+    listed = set()
+    r_in = 2.0 * s.h - s.skin
+    for i in range(st.n):
+        js = s._lists[i, :s._count[i]]
+        assert np.all(js > i)
+        d = np.linalg.norm(st.x[js] - st.x[i], axis=1)
+        ni = s._inner[i]
+        assert np.all(d[:ni] < r_in) and np.all(d[ni:] >= r_in)
+        listed.update((i, int(j)) for j in js)
+    assert listed == expected
+
+
 def test_verlet_lists_stay_complete_between_rebuilds():
     """A jittered lattice block with random velocities of 20 m/s: at every
     step the pairs computed equal the brute-force count, the lists are renewed only when the
