@@ -257,10 +257,10 @@ def interact(rec, pos, lists, count, inner, h, kid, alpha, beta, delta_hc0, eps_
              out):
     """Rates of all particles into ``out`` from the half lists ``lists[i, :count[i]]``
     (``neighbours.half_lists``, built with a reach above 2h), of which the first ``inner[i]`` are
-    known to lie within 2h. ``rec`` (n, REC_WIDTH), ``out``
+    known to lie within 2h. For a bird with strength ``rec`` is (n, REC_WIDTH), ``out``
     (n, OUT_WIDTH) and ``bufs`` (n_workers, n, BUF_WIDTH), one accumulation buffer per parallel
-    worker, for a bird with strength; FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
-    columns without (halving the memory each pass touches). ``scratch`` (n_workers, SCRATCH_ROWS
+    worker; without strength they have FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
+    columns (halving the memory each pass touches). ``scratch`` (n_workers, SCRATCH_ROWS
     BATCH) is the workers' batch space. The particles are cut into 16 blocks per worker, dealt
     out round-robin, so that workers share the dense and the sparse parts of the bird alike.
     Returns the ordered interactions computed."""

@@ -208,7 +208,7 @@ class SPHSolver:
             self._count = np.zeros(st.n, np.int64)
             self._inner = np.zeros(st.n, np.int64)
             self._lists = np.zeros((st.n, self._lists.shape[1]), np.int32)
-        while True:
+        while True:     # pairs built closer than 2h - skin stay within 2h until the next renewal
             largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, self.rc, 2.0 * self.h - self.skin,
                                  16 * numba.get_num_threads(), self._lists, self._count, self._inner)
             if largest <= self._lists.shape[1]:
