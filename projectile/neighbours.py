@@ -181,7 +181,7 @@ def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, r_in, nblock, lists
                 m += near[k]
             inner[i] = m
             for k in range(min(c, cap)):
-                lists[i, m] = found[k]
+                lists[i, min(m, last)] = found[k]      # (an inner one last: m = cap on overflow)
                 m += not near[k]
     return largest.max()
 
