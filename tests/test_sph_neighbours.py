@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from projectile.eos import Polynomial
-from projectile.neighbours import cell_sort
+from projectile.neighbours import cell_sort, half_lists
 from projectile.solver import Numerics, SPHSolver
 from projectile.state import ParticleState
 from projectile.strength import Fluid
@@ -58,6 +58,21 @@ def test_half_lists_hold_each_pair_once_inner_ones_first(kind):
         assert np.all(d[:ni] < r_in) and np.all(d[ni:] >= r_in)
         listed.update((i, int(j)) for j in js)
     assert listed == expected
+
+
+def test_overflowing_half_lists_write_nothing_past_their_rows():
+    """Lists too short for the pairs report the largest count and leave the memory after each
+    row alone (a sentinel column behind them), so that the caller can enlarge them."""
+    x = cloud("block")
+    rc = 3.0 * DX
+    perm, start, cc, nx, ny, nz, _, dense = cell_sort(x, np.full(3, 0.5 * rc), 50_000_000)
+    x = x[perm]
+    cap = 4
+    room = np.full((len(x), cap + 1), -7, np.int32)
+    count, inner = np.zeros(len(x), np.int64), np.zeros(len(x), np.int64)
+    largest = half_lists(x, start, dense, cc, nx, ny, nz, 2, 2, rc, 0.6 * rc, 4, room[:, :cap], count, inner)
+    assert largest == count.max() > cap
+    assert np.all(room[:, cap] == -7)
 
 
 def test_verlet_lists_stay_complete_between_rebuilds():
