@@ -158,7 +158,7 @@ class SPHSolver:
                              f"pressure there ({p_floor:.4g} Pa) is above the tension cut-off "
                              f"({numerics.tension_cutoff:.4g} Pa); expected a lower floor")
         self.pairs = 0
-        strong = self.strength_id == IEPH
+        self._strong = strong = self.strength_id == IEPH    # a deviatoric stress in the pair loop
         self._out = np.zeros((state.n, OUT_WIDTH if strong else FLUID_OUT_WIDTH))
         self._rec = np.zeros((state.n, REC_WIDTH if strong else FLUID_REC_WIDTH))
         workers = numba.get_num_threads()
@@ -175,23 +175,22 @@ class SPHSolver:
         permutation applied (the identity between rebuilds)."""
         st = self.state
         self.check()
-        if (self._x_ref is None or self._x_ref.shape != st.x.shape
-                or 2.0 * spread(st.x, self._x_ref) > self.skin):
+        if self._x_ref is None or 2.0 * spread(st.x, self._x_ref) > self.skin:
             perm = self._rebuild()
         else:
             perm = self._identity
         pack(st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params, self.num.tension_cutoff,
-             self.strength_id == IEPH, self._rec, st.p, st.c)
+             self._strong, self._rec, st.p, st.c)
         t0 = time.perf_counter()
         self.pairs = interact(self._rec, st.x, self._lists, self._count, self._inner, self.h, self.kid, self.num.alpha,
                               self.num.beta, self.num.delta * self.h * self.c0,
-                              self.num.artificial_stress, self.w_dp, self.strength_id == IEPH,
+                              self.num.artificial_stress, self.w_dp, self._strong,
                               self.strength_params[0] if self.strength_id == FLUID else 0.0,
                               self._bufs, self._scratch, self._out)
         self.last_pair_time = time.perf_counter() - t0
         out = self._out
         st.drho, st.de = out[:, 0], out[:, 4]           # views, valid until the next call
-        if out.shape[1] == OUT_WIDTH:
+        if self._strong:
             st.gradv = out[:, 5:14]                     # (else not computed: zeros)
         leapfrog.accelerations(out, st.f_ext, st.m, st.a)
         return perm
@@ -204,10 +203,6 @@ class SPHSolver:
             raise Divergence(f"particles spread over more than {MAX_ROWS} rows of cells of {self.cell[1]:.3g} m "
                              f"at t = {st.t:.6g} s")
         st.permute(perm)
-        if len(self._count) != st.n:
-            self._count = np.zeros(st.n, np.int64)
-            self._inner = np.zeros(st.n, np.int64)
-            self._lists = np.zeros((st.n, self._lists.shape[1]), np.int32)
         while True:     # pairs built closer than 2h - skin stay within 2h until the next renewal
             largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, self.rc, 2.0 * self.h - self.skin,
                                  16 * numba.get_num_threads(), self._lists, self._count, self._inner)
@@ -244,8 +239,6 @@ class SPHSolver:
         """First half kick, drift, and the density / energy / stress update; leaves the predicted
         velocity v^{n+1/2} + dt/2 a^n in ``state.v`` for the force evaluation."""
         st = self.state
-        if self._x_old.shape != st.x.shape:
-            self._x_old = np.empty_like(st.x)
         leapfrog.drift(st.x, st.v, st.a, st.rho, st.drho, st.e, st.de, dt, self._x_old, self.rho_floor)
         update_deviatoric(self.strength_id, self.strength_params, st.gradv, dt, st.s, st.eps_p)
         st.t += dt
