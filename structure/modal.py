@@ -65,8 +65,9 @@ def eigenmodes(K, mass, n_modes: int, free=None):
     Mf = sp.diags(mass[idx]).tocsc()
     k = min(n_modes, len(idx) - 2)
     sigma = -(2 * np.pi * 1.0) ** 2
+    v0 = np.random.default_rng(0).random(len(idx))  # a fixed start: the same basis of repeated modes every run
     with single_thread_blas():
-        lam, vec = eigsh(Kf, k=k, M=Mf, sigma=sigma, which="LM")
+        lam, vec = eigsh(Kf, k=k, M=Mf, sigma=sigma, which="LM", v0=v0)
     order = np.argsort(lam)
     lam, vec = lam[order], vec[:, order]
     shapes = np.zeros((n, k))
