@@ -29,11 +29,13 @@ without branches (in one loop each store address waits on a distance test: measu
 slower); in batches of up to ``BATCH`` of them, (2) their data is copied into a
 per-worker scratch of one row per field, and the pair terms are computed over that scratch,
 without branches, so that the compiler vectorises them (the kernel, the viscosity switch v.r < 0
-and the artificial stress are written with min/max); (3) the j halves of the results are added to
-the buffer. The batch size is a compile-time constant, so that the scratch rows lie at constant
-distances and the vectoriser needs no run-time alias checks. A bird with a deviatoric stress
-(15 terms per pair with the velocity gradient) takes pass (2) as one scalar loop that adds each
-pair to both sides directly, which measured faster than the scratch for it.
+and the artificial stress are written with min/max); (3) a scalar pass adds the results to i's
+sums and to j's rows of the buffer (the vectorised loop keeps no sums of its own: with six it ran
+out of vector registers and spilled, 3 % slower). The batch size is a compile-time constant, so
+that the scratch rows lie at constant distances and the vectoriser needs no run-time alias checks.
+A bird with a deviatoric stress (15 terms per pair with the velocity gradient) takes pass (2) as
+one scalar loop that adds each pair to both sides directly, which measured faster than the
+scratch for it.
 """
 import numpy as np
 from numba import njit, prange
@@ -87,7 +89,7 @@ def _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
 @njit(fastmath=True, error_model="numpy", cache=True)
 def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta):
     """Compute the ``m`` pairs (i, idx[:m]) of a bird without strength and add them to both sides
-    in ``buf``: gather into the scratch, a vectorised loop over it, the j halves."""
+    in ``buf``: gather into the scratch, a vectorised loop over it, then both halves."""
     sd = 1.0 / (h * h * h * h)
     sw_dp = 1.0 / (h * h * h * w_dp)
     eps2 = 0.01 * h * h
@@ -101,7 +103,6 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
     xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
     vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
     rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
-    drho = dif = ax = ay = az = de = 0.0
     for k in range(m):                                  # (2) pair terms, vectorised
         dx = xi - scr[GX * B + k]
         dy = yi - scr[(GX + 1) * B + k]
@@ -120,14 +121,6 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
         tz = sf * dz - kv * vz
         hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz))
         dr = 2.0 * (rhoj - rhoi) * fac
-        vj = scr[GVOL * B + k]
-        mj = vj * rhoj
-        drho += mj * fv
-        dif -= dr * vj
-        ax -= mj * tx
-        ay -= mj * ty
-        az -= mj * tz
-        de += mj * hv
         scr[OFV * B + k] = fv
         scr[OT * B + k] = tx
         scr[(OT + 1) * B + k] = ty
@@ -135,14 +128,29 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
         scr[OHV * B + k] = hv
         scr[ODR * B + k] = dr
     mi = vi * rhoi
-    for k in range(m):                                  # (3) the j halves
+    drho = dif = ax = ay = az = de = 0.0
+    for k in range(m):                                  # (3) both halves
         j = idx[k]
-        buf[j, 0] += mi * scr[OFV * B + k]
-        buf[j, 1] += mi * scr[OT * B + k]
-        buf[j, 2] += mi * scr[(OT + 1) * B + k]
-        buf[j, 3] += mi * scr[(OT + 2) * B + k]
-        buf[j, 4] += mi * scr[OHV * B + k]
-        buf[j, DIF] += vi * scr[ODR * B + k]
+        vj = scr[GVOL * B + k]
+        mj = vj * scr[GRHO * B + k]
+        fv = scr[OFV * B + k]
+        tx = scr[OT * B + k]
+        ty = scr[(OT + 1) * B + k]
+        tz = scr[(OT + 2) * B + k]
+        hv = scr[OHV * B + k]
+        dr = scr[ODR * B + k]
+        drho += mj * fv
+        dif -= vj * dr
+        ax -= mj * tx
+        ay -= mj * ty
+        az -= mj * tz
+        de += mj * hv
+        buf[j, 0] += mi * fv
+        buf[j, 1] += mi * tx
+        buf[j, 2] += mi * ty
+        buf[j, 3] += mi * tz
+        buf[j, 4] += mi * hv
+        buf[j, DIF] += vi * dr
     buf[i, 0] += drho
     buf[i, 1] += ax
     buf[i, 2] += ay
