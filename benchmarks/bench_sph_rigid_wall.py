@@ -13,6 +13,7 @@ The ratios are therefore given per step of the same bird (steps/s) and in each c
 particle-steps/s.
 
     python benchmarks/bench_sph_rigid_wall.py [--count 15872] [--steps 200] [--pysph pysph-venv/bin/python]
+        [--repeat N]
 """
 from __future__ import annotations
 
@@ -35,22 +36,39 @@ def main():
     ap.add_argument("--count", type=int, default=15872)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--pysph", default="", help="python of a PySPH 1.0b2 venv to run the peer")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="rounds of (birdstrike, PySPH) run back to back; the ratios' median and range at the end")
     args = ap.parse_args()
     runs = {"case model": [], "peer model": PEER_MODEL}
-    ours = {name: measure(args, sets) for name, sets in runs.items()}
-    if args.pysph:
-        peer = Path(__file__).resolve().parents[2] / "shared" / "peers" / "pysph_gelatine.py"
-        cmd = [args.pysph, str(peer), str(args.count), "--openmp", "--max-steps", str(args.steps),
-               "--disable-output", "-d", "/tmp/pysph-bench-out"]
-        text = subprocess.run(cmd, capture_output=True, text=True).stdout
-        line = [s for s in text.splitlines() if s.startswith("pysph:")]
-        print(line[0] if line else text[-2000:])
-        m = re.search(r"([\d.]+) M particle-steps/s, ([\d.]+) steps/s", line[0]) if line else None
-        if m:
-            pps, sps = float(m.group(1)), float(m.group(2))
+    ratios = {name: [] for name in runs}
+    for _ in range(args.repeat):
+        ours = {name: measure(args, sets) for name, sets in runs.items()}
+        peer = run_pysph(args) if args.pysph else None
+        if peer:
+            pps, sps = peer
             for name, (ps, steps_s) in ours.items():
+                ratios[name].append((steps_s / sps, ps / 1e6 / pps))
                 print(f"  ratio birdstrike ({name}) / PySPH: {steps_s / sps:.2f}x steps/s of the same bird, "
                       f"{ps / 1e6 / pps:.2f}x particle-steps/s (PySPH's count includes its wall)")
+    if args.repeat > 1 and args.pysph:
+        for name, r in ratios.items():
+            per_step, per_particle = np.array(r).T
+            print(f"over {len(r)} rounds, birdstrike ({name}) / PySPH: median {np.median(per_step):.2f}x steps/s "
+                  f"({per_step.min():.2f}-{per_step.max():.2f}), median {np.median(per_particle):.2f}x "
+                  f"particle-steps/s ({per_particle.min():.2f}-{per_particle.max():.2f})")
+
+
+def run_pysph(args):
+    """Run the PySPH peer on the same bird; print its line and return (M particle-steps/s, steps/s),
+    or None if it printed no result."""
+    peer = Path(__file__).resolve().parents[2] / "shared" / "peers" / "pysph_gelatine.py"
+    cmd = [args.pysph, str(peer), str(args.count), "--openmp", "--max-steps", str(args.steps),
+           "--disable-output", "-d", "/tmp/pysph-bench-out"]
+    text = subprocess.run(cmd, capture_output=True, text=True).stdout
+    line = [s for s in text.splitlines() if s.startswith("pysph:")]
+    print(line[0] if line else text[-2000:])
+    m = re.search(r"([\d.]+) M particle-steps/s, ([\d.]+) steps/s", line[0]) if line else None
+    return (float(m.group(1)), float(m.group(2))) if m else None
 
 
 PEER_MODEL = ["projectile.density=1000", "projectile.velocity=100", "projectile.eos.kind='murnaghan'",
