@@ -86,6 +86,17 @@ def _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
     return fac, vdotr, scal, kv
 
 
+@njit(fastmath=True, error_model="numpy", cache=True, inline="always")
+def _add_j(buf, j, mi, vi, fv, tx, ty, tz, hv, dr):
+    """j's half of a pair: m_i times the pair's rates (V_i for the diffusion sum) into j's row."""
+    buf[j, 0] += mi * fv
+    buf[j, 1] += mi * tx
+    buf[j, 2] += mi * ty
+    buf[j, 3] += mi * tz
+    buf[j, 4] += mi * hv
+    buf[j, DIF] += vi * dr
+
+
 @njit(fastmath=True, error_model="numpy", cache=True)
 def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta):
     """Compute the ``m`` pairs (i, idx[:m]) of a bird without strength and add them to both sides
@@ -145,12 +156,7 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
         ay -= mj * ty
         az -= mj * tz
         de += mj * hv
-        buf[j, 0] += mi * fv
-        buf[j, 1] += mi * tx
-        buf[j, 2] += mi * ty
-        buf[j, 3] += mi * tz
-        buf[j, 4] += mi * hv
-        buf[j, DIF] += vi * dr
+        _add_j(buf, j, mi, vi, fv, tx, ty, tz, hv, dr)
     buf[i, 0] += drho
     buf[i, 1] += ax
     buf[i, 2] += ay
@@ -209,12 +215,7 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
         acc[3] -= mj * t2
         acc[4] += mj * hv
         acc[DIF] -= dr * vj
-        buf[j, 0] += mi * fv
-        buf[j, 1] += mi * t0
-        buf[j, 2] += mi * t1
-        buf[j, 3] += mi * t2
-        buf[j, 4] += mi * hv
-        buf[j, DIF] += vi * dr
+        _add_j(buf, j, mi, vi, fv, t0, t1, t2, hv, dr)
         v3 = (vx, vy, vz)
         g3 = (gx, gy, gz)
         for a in range(3):
