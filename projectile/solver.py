@@ -143,7 +143,8 @@ class SPHSolver:
         self.rc = 2.0 * self.h + self.skin
         self.reach = (2, 2)
         self.cell = np.full(3, 0.5 * self.rc)
-        self._x_ref = None
+        self._x_ref = np.empty_like(state.x)       # positions at the last list build
+        self._identity = np.arange(state.n)       # the permutation between builds
         self._lists = np.zeros((state.n, 64), np.int32)
         self._count = np.zeros(state.n, np.int64)
         self._inner = np.zeros(state.n, np.int64)
@@ -175,7 +176,7 @@ class SPHSolver:
         permutation applied (the identity between rebuilds)."""
         st = self.state
         self.check()
-        if self._x_ref is None or 2.0 * spread(st.x, self._x_ref) > self.skin:
+        if self.rebuilds == 0 or 2.0 * spread(st.x, self._x_ref) > self.skin:
             perm = self._rebuild()
         else:
             perm = self._identity
@@ -209,8 +210,7 @@ class SPHSolver:
             if largest <= self._lists.shape[1]:
                 break
             self._lists = np.zeros((st.n, int(1.25 * largest) + 8), np.int32)
-        self._x_ref = st.x.copy()
-        self._identity = np.arange(st.n)
+        self._x_ref[:] = st.x
         self.rebuilds += 1
         return perm
 
