@@ -15,10 +15,8 @@ search on ix (``row_range``) and then slid along x as the particle moves.
 
 From the sorted cells, ``half_lists`` builds Verlet lists (Verlet 1967): for each particle the
 particles after it within a reach rc = 2h + skin. They stay valid, and the particle order fixed,
-until two particles can have closed the skin: ``spread`` bounds that from the displacements since
-the lists were built (2 max |d_i - mean d| >= skin), so a bird in flight, which moves as a
-whole, keeps its lists. The same bound keeps the pairs built closer than 2h - skin within 2h
-until then: each list holds those first, and the pair loop tests the distance of the rest only.
+until a pair that is not listed has come within 2h (``renewal`` tests that). Each list holds the
+pairs built closer than 2h - skin first: the pair loop takes them without a distance test.
 """
 import math
 
@@ -130,8 +128,8 @@ def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, r_in, nblock, lists
     for b in prange(nblock):
         lo = np.empty(w2 * (ryz + 1), np.int64)   # sliding windows [lo, hi) per neighbour row
         hi = np.empty(w2 * (ryz + 1), np.int64)
-        found = np.empty(cap, np.int64)
-        near = np.empty(cap, np.bool_)
+        found = np.empty(cap + 1, np.int64)     # the last slot takes what does not fit
+        near = np.empty(cap + 1, np.bool_)
         row_i = -1
         for i in range(b * n // nblock, (b + 1) * n // nblock):
             xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
@@ -170,8 +168,8 @@ def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, r_in, nblock, lists
                         dy = yi - x[j, 1]
                         dz = zi - x[j, 2]
                         d2 = dx * dx + dy * dy + dz * dz
-                        found[min(c, last)] = j         # kept only if inside (no branch)
-                        near[min(c, last)] = d2 < rin2
+                        found[min(c, cap)] = j          # kept only if inside (no branch)
+                        near[min(c, cap)] = d2 < rin2
                         c += d2 < rc2
             count[i] = c
             largest[b] = max(largest[b], c)
@@ -184,23 +182,3 @@ def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, r_in, nblock, lists
                 lists[i, min(m, last)] = found[k]      # (an inner one last: m = cap on overflow)
                 m += not near[k]
     return largest.max()
-
-
-@njit(cache=True)
-def spread(x, x_ref):
-    """max_i |d_i - mean d| [m], d = x - x_ref: twice it bounds how far any two particles have
-    moved towards each other since the lists were built (a common translation does not count)."""
-    n = x.shape[0]
-    mean = np.zeros(3)
-    for i in range(n):
-        for k in range(3):
-            mean[k] += x[i, k] - x_ref[i, k]
-    mean /= max(n, 1)
-    worst = 0.0
-    for i in range(n):
-        d2 = 0.0
-        for k in range(3):
-            e = x[i, k] - x_ref[i, k] - mean[k]
-            d2 += e * e
-        worst = max(worst, d2)
-    return math.sqrt(worst)

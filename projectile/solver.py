@@ -22,7 +22,8 @@ from . import kernels, leapfrog
 from .eos import pressure_sound
 from .interactions import (BATCH, BUF_WIDTH, C, FLUID_BUF_WIDTH, FLUID_OUT_WIDTH, FLUID_REC_WIDTH, IRHO,
                            OUT_WIDTH, PR2, REC_WIDTH, RHO, S, SCRATCH_ROWS, V, VOL, interact)
-from .neighbours import cell_sort, half_lists, spread
+from .neighbours import cell_sort, half_lists
+from .renewal import REACH, boxes, spread, unlisted_pair_within
 from .state import ParticleState
 from .strength import FLUID, IEPH, update_deviatoric
 
@@ -144,6 +145,8 @@ class SPHSolver:
         self.reach = (2, 2)
         self.cell = np.full(3, 0.5 * self.rc)
         self._x_ref = np.empty_like(state.x)       # positions at the last list build
+        self._boxes = None                          # their boxes (``renewal``), None: sparse grid
+        self._cur, self._dev = np.empty_like(state.x), np.empty(state.n)    # its work space
         self._identity = np.arange(state.n)       # the permutation between builds
         self._lists = np.zeros((state.n, 64), np.int32)
         self._count = np.zeros(state.n, np.int64)
@@ -176,7 +179,7 @@ class SPHSolver:
         permutation applied (the identity between rebuilds)."""
         st = self.state
         self.check()
-        if self.rebuilds == 0 or 2.0 * spread(st.x, self._x_ref) > self.skin:
+        if self.rebuilds == 0 or self._lists_expired():
             perm = self._rebuild()
         else:
             perm = self._identity
@@ -196,6 +199,19 @@ class SPHSolver:
         leapfrog.accelerations(out, st.f_ext, st.m, st.a)
         return perm
 
+    def _lists_expired(self):
+        """Whether a pair not in the lists has come within 2h (``renewal``: the global bound, then
+        the box bound and the exact test where it is open)."""
+        st = self.state
+        s = spread(st.x, self._x_ref)
+        if 2.0 * s <= self.skin:
+            return False
+        if self._boxes is None or 2.0 * s >= REACH * self.rc - 2.0 * self.h:
+            return True
+        shape, start, members, ref, mu, rad = self._boxes
+        return unlisted_pair_within(st.x, shape, start, members, ref, self.rc, self.h, self.rc, self._cur, self._dev,
+                                    mu, rad)
+
     def _rebuild(self):
         """Sort the particles by cell and build the half lists of reach 2h + skin."""
         st = self.state
@@ -211,6 +227,11 @@ class SPHSolver:
                 break
             self._lists = np.zeros((st.n, int(1.25 * largest) + 8), np.int32)
         self._x_ref[:] = st.x
+        self._boxes = None
+        if dense:       # boxes of 2 x 2 x 2 cells (rc wide) for the renewal test
+            shape, bstart, members, ref = boxes(cc, nx, ny, nz, st.x)
+            nbox = len(bstart) - 1
+            self._boxes = (shape, bstart, members, ref, np.empty((nbox, 9)), np.empty(nbox))
         self.rebuilds += 1
         return perm
 

@@ -1,0 +1,183 @@
+"""When the Verlet lists must be renewed: an exact test, reached through two cheaper bounds.
+
+The half lists (``neighbours.half_lists``) hold, at their build, every pair closer than the reach
+rc = 2h + skin. They stay exact as long as no pair that is not listed (built at D0 >= rc) has
+come within the kernel support 2h. With d = x - x_ref the displacement since the build, such a
+pair needs |d_i - d_j| >= D0 - 2h >= skin. Three tests, each run only when the one before fails:
+
+1. the global bound (``spread``): |d_i - d_j| <= 2 max_k |d_k - mean d|; below the skin the lists
+   hold (a bird in flight, which moves as a whole, keeps them);
+2. a local bound on boxes of the build's cells (``boxes``: 2 x 2 x 2 cells of rc/2, so edges
+   e = rc): for i in box A, j in box B, with mu the box's mean displacement and rad its largest
+   |d_k - mu|, |d_i - d_j| <= |d_i - mu_A| + |mu_A - mu_B| + |d_j - mu_B| <= rad_A + |mu_A - mu_B|
+   + rad_B, against D0 - 2h >= max(rc, G_AB) - 2h, G_AB the gap between the boxes. Pairs of boxes
+   more than ``REACH`` apart are held by the global bound (2 spread < REACH e - 2h);
+3. in the pairs of boxes the local bound leaves open, the exact test, pair by pair, of the
+   particles whose own deviation |d_i - mu_A| could close the gap: a pair now within 2h that
+   was built at or beyond rc (``unlisted_pair_within``).
+
+The pairs built closer than 2h - skin, which the pair
+loop takes without a distance test (``interactions``), may leave 2h once the global bound is
+passed; the kernels vanish beyond 2h, so they then add nothing. The test is exact, so the rates
+are those of lists renewed at every step (Verlet 1967).
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+REACH = 2   # box pairs up to this many boxes apart (each way) get the local bound
+DEAL = 64   # groups of boxes the exact test deals out to the threads
+
+
+@njit(cache=True)
+def spread(x, x_ref):
+    """max_i |d_i - mean d| [m], d = x - x_ref: twice it bounds how far any two particles have
+    moved towards each other since the lists were built (a common translation does not count)."""
+    n = x.shape[0]
+    mean = np.zeros(3)
+    for i in range(n):
+        for k in range(3):
+            mean[k] += x[i, k] - x_ref[i, k]
+    mean /= max(n, 1)
+    worst = 0.0
+    for i in range(n):
+        d2 = 0.0
+        for k in range(3):
+            e = x[i, k] - x_ref[i, k] - mean[k]
+            d2 += e * e
+        worst = max(worst, d2)
+    return math.sqrt(worst)
+
+
+@njit(cache=True)
+def boxes(cc, nx, ny, nz, x_ref):
+    """Boxes of 2 x 2 x 2 cells from the cell coordinates ``cc`` (n, 3) of a build: (box shape (3,),
+    start offsets (n_box + 1), members (n) grouped by box, their build positions (n, 3) in that
+    order)."""
+    shape = np.array([(nx + 1) // 2, (ny + 1) // 2, (nz + 1) // 2])
+    nbox = shape[0] * shape[1] * shape[2]
+    n = cc.shape[0]
+    key = np.empty(n, np.int64)
+    start = np.zeros(nbox + 1, np.int64)
+    for i in range(n):
+        key[i] = cc[i, 0] // 2 + shape[0] * (cc[i, 1] // 2 + shape[1] * (cc[i, 2] // 2))
+        start[key[i] + 1] += 1
+    for b in range(nbox):
+        start[b + 1] += start[b]
+    fill = start[:-1].copy()
+    members = np.empty(n, np.int64)
+    for i in range(n):
+        members[fill[key[i]]] = i
+        fill[key[i]] += 1
+    ref = np.empty((n, 3))
+    for k in range(n):
+        for d in range(3):
+            ref[k, d] = x_ref[members[k], d]
+    return shape, start, members, ref
+
+
+@njit(cache=True, inline="always")
+def _box_statistics(b, x, start, members, ref, cur, dev, mu, rad):
+    """Box b's positions into ``cur`` (box order), the mean ``mu[b, :3]`` of its displacements,
+    each member's deviation ``dev`` from it and their largest, ``rad[b]``, and the box's current
+    bounding box, ``mu[b, 3:9]`` (lower corner, upper corner)."""
+    s0, s1 = start[b], start[b + 1]
+    m0 = m1 = m2 = 0.0
+    for d in range(3):
+        mu[b, 3 + d] = np.inf
+        mu[b, 6 + d] = -np.inf
+    for k in range(s0, s1):
+        i = members[k]
+        cur[k, 0], cur[k, 1], cur[k, 2] = x[i, 0], x[i, 1], x[i, 2]
+        for d in range(3):
+            mu[b, 3 + d] = min(mu[b, 3 + d], cur[k, d])
+            mu[b, 6 + d] = max(mu[b, 6 + d], cur[k, d])
+        m0 += cur[k, 0] - ref[k, 0]
+        m1 += cur[k, 1] - ref[k, 1]
+        m2 += cur[k, 2] - ref[k, 2]
+    w = 1.0 / max(s1 - s0, 1)
+    m0, m1, m2 = m0 * w, m1 * w, m2 * w
+    mu[b, 0], mu[b, 1], mu[b, 2] = m0, m1, m2
+    r = 0.0
+    for k in range(s0, s1):
+        e0 = cur[k, 0] - ref[k, 0] - m0
+        e1 = cur[k, 1] - ref[k, 1] - m1
+        e2 = cur[k, 2] - ref[k, 2] - m2
+        dev[k] = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        r = max(r, dev[k])
+    rad[b] = r
+
+
+@njit(cache=True, inline="always")
+def _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2):
+    """How many pairs of a particle of box a and one of box b (each pair once when a == b) whose
+    deviations exceed ``need`` together are now within 2h (s2 = 4 h^2) and were built at or
+    beyond rc (rc2 = rc^2)."""
+    hits = 0
+    b0, b1 = start[b], start[b + 1]
+    for ka in range(start[a], start[a + 1]):
+        di = dev[ka]
+        xi, yi, zi = cur[ka, 0], cur[ka, 1], cur[ka, 2]
+        g0 = max(mu[b, 3] - xi, xi - mu[b, 6], 0.0)   # from i to b's bounding box
+        g1 = max(mu[b, 4] - yi, yi - mu[b, 7], 0.0)
+        g2 = max(mu[b, 5] - zi, zi - mu[b, 8], 0.0)
+        if di + rad[b] <= need or g0 * g0 + g1 * g1 + g2 * g2 >= s2:
+            continue
+        ri0, ri1, ri2 = ref[ka, 0], ref[ka, 1], ref[ka, 2]
+        for kb in range(b0 if a != b else ka + 1, b1):
+            d0 = xi - cur[kb, 0]
+            d1 = yi - cur[kb, 1]
+            d2 = zi - cur[kb, 2]
+            r0 = ri0 - ref[kb, 0]
+            r1 = ri1 - ref[kb, 1]
+            r2 = ri2 - ref[kb, 2]
+            hits += ((di + dev[kb] > need) & (d0 * d0 + d1 * d1 + d2 * d2 < s2)
+                     & (r0 * r0 + r1 * r1 + r2 * r2 >= rc2))
+    return hits
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def unlisted_pair_within(x, shape, start, members, ref, edge, h, rc, cur, dev, mu, rad):
+    """True if a pair built at or beyond ``rc`` is now closer than 2h (tests 2 and 3 above, for
+    box pairs up to ``REACH`` apart; the caller has checked the global bound for the rest).
+    ``ref`` holds the build positions in box order (``boxes``); ``cur`` (n, 3), ``dev`` (n),
+    ``mu`` (n_box, 9) and ``rad`` (n_box) are work space."""
+    nbox = start.shape[0] - 1
+    for b in prange(nbox):
+        _box_statistics(b, x, start, members, ref, cur, dev, mu, rad)
+    w1 = 2 * REACH + 1
+    thr = np.empty(w1 * w1 * (REACH + 1))   # max(skin, gap - 2h) per box offset
+    for oz in range(REACH + 1):
+        for oy in range(-REACH, REACH + 1):
+            for ox in range(-REACH, REACH + 1):
+                g2 = max(abs(ox) - 1, 0) ** 2 + max(abs(oy) - 1, 0) ** 2 + max(abs(oz) - 1, 0) ** 2
+                thr[ox + REACH + w1 * (oy + REACH + w1 * oz)] = max(rc, edge * math.sqrt(g2)) - 2.0 * h
+    s2 = 4.0 * h * h
+    rc2 = rc * rc
+    hits = np.zeros(DEAL, np.int64)
+    for t in prange(DEAL):                  # boxes dealt round-robin: the open ones cluster
+        for a in range(t, nbox, DEAL):
+            if start[a] == start[a + 1] or hits[t] > 0:
+                continue
+            ax = a % shape[0]
+            ay = (a // shape[0]) % shape[1]
+            az = a // (shape[0] * shape[1])
+            for oz in range(0, min(REACH + 1, shape[2] - az)):
+                for oy in range(max(-REACH, -ay), min(REACH + 1, shape[1] - ay)):
+                    for ox in range(max(-REACH, -ax), min(REACH + 1, shape[0] - ax)):
+                        if hits[t] > 0 or (oz == 0 and (oy < 0 or (oy == 0 and ox < 0))):
+                            continue                # each pair of boxes once
+                        b = a + ox + shape[0] * (oy + shape[1] * oz)
+                        slack = thr[ox + REACH + w1 * (oy + REACH + w1 * oz)] - rad[a] - rad[b]
+                        m2 = (mu[a, 0] - mu[b, 0]) ** 2 + (mu[a, 1] - mu[b, 1]) ** 2 + (mu[a, 2] - mu[b, 2]) ** 2
+                        if start[b] == start[b + 1] or (slack >= 0.0 and m2 <= slack * slack):
+                            continue                # (2) the local bound holds
+                        g0 = max(mu[b, 3] - mu[a, 6], mu[a, 3] - mu[b, 6], 0.0)
+                        g1 = max(mu[b, 4] - mu[a, 7], mu[a, 4] - mu[b, 7], 0.0)
+                        g2 = max(mu[b, 5] - mu[a, 8], mu[a, 5] - mu[b, 8], 0.0)
+                        if g0 * g0 + g1 * g1 + g2 * g2 >= s2:
+                            continue                # the boxes are now 2h apart
+                        need = slack + rad[a] + rad[b] - math.sqrt(m2)
+                        hits[t] += _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2)
+    return hits.sum() > 0
