@@ -36,11 +36,20 @@ that the scratch rows lie at constant distances and the vectoriser needs no run-
 A bird with a deviatoric stress (15 terms per pair with the velocity gradient) takes pass (2) as
 one scalar loop that adds each pair to both sides directly, which measured faster than the
 scratch for it.
+
+Precision: the vectorised pair terms of a bird without strength run in float32 (mixed precision,
+as GROMACS's default build and DualSPHysics do): r_ij and v_ij are differences taken in float64
+and then rounded, so only the terms' own relative rounding (~1e-7) is lost, and twice as many
+pairs fit in a vector; every sum is float64. The same rounded force term goes to i and, with the
+opposite sign, to j, so momentum stays conserved to float64 round-off, and the heating is taken
+in float64 as de = 1/2 v_ij . t_ij from that same term, so sum m (v . a + de) = 0 holds to
+round-off too. The rates agree with float64 ones to ~1e-6 of the largest (``tests``); the
+strength path stays float64.
 """
 import numpy as np
 from numba import njit, prange
 
-from .kernels import shape
+from .kernels import F32, F64, HALF, ONE, TWO, ZERO, shape
 
 # record columns: what every neighbour needs fills the first 64-byte line, the deviatoric stress
 # (read only with a strength model) the second, so a bird without strength has 64-byte records.
@@ -67,22 +76,23 @@ SCRATCH_ROWS = 17
 
 @njit(fastmath=True, error_model="numpy", cache=True, inline="always")
 def _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy, vz, rhoi, rhoj, iri, irj,
-          pri, prj, ci, cj):
+          pri, prj, ci, cj, k=F64):
     """The pair terms that do not need the deviatoric stress: (grad W / r_ij factor, v.r, the scalar
-    of the momentum equation, the Morris viscosity factor K)."""
+    of the momentum equation, the Morris viscosity factor K), in the precision of the arguments
+    and of ``k`` (``kernels.constants``)."""
     r2 = dx * dx + dy * dy + dz * dz
     r = np.sqrt(r2)
-    wq, dq = shape(kid, r / h)
+    wq, dq = shape(kid, r / h, k)
     fac = sd * dq / r
     vdotr = vx * dx + vy * dy + vz * dz
     srho = rhoi + rhoj
-    ie = 1.0 / ((r2 + eps2) * srho)                     # 1 / ((r^2 + 0.01 h^2) (rho_i + rho_j))
-    mu = h * min(vdotr, 0.0) * srho * ie
+    ie = k[ONE] / ((r2 + eps2) * srho)                 # 1 / ((r^2 + 0.01 h^2) (rho_i + rho_j))
+    mu = h * min(vdotr, k[ZERO]) * srho * ie
     f = sw_dp * wq
     f = f * f
-    scal = (pri + prj + (-alpha * 0.5 * (ci + cj) * mu + beta * mu * mu) * 2.0 * (r2 + eps2) * ie
-            + eps_as * (max(-pri, 0.0) + max(-prj, 0.0)) * f * f)
-    kv = 2.0 * eta * fac * r2 * srho * ie * iri * irj
+    scal = (pri + prj + (-alpha * k[HALF] * (ci + cj) * mu + beta * mu * mu) * k[TWO] * (r2 + eps2) * ie
+            + eps_as * (max(-pri, k[ZERO]) + max(-prj, k[ZERO])) * f * f)
+    kv = k[TWO] * eta * fac * r2 * srho * ie * iri * irj
     return fac, vdotr, scal, kv
 
 
@@ -114,30 +124,30 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
     xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
     vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
     rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
-    for k in range(m):                                  # (2) pair terms, vectorised
-        dx = xi - scr[GX * B + k]
-        dy = yi - scr[(GX + 1) * B + k]
-        dz = zi - scr[(GX + 2) * B + k]
+    f4 = np.float32
+    h4, sd4, sw4, e24, al4, be4, ea4, et4 = f4(h), f4(sd), f4(sw_dp), f4(eps2), f4(alpha), f4(beta), f4(eps_as), f4(eta)
+    rhoi4, iri4, pri4, ci4 = f4(rhoi), f4(iri), f4(pri), f4(ci)
+    for k in range(m):                                  # (2) pair terms, vectorised, in float32
+        dx = f4(xi - scr[GX * B + k])
+        dy = f4(yi - scr[(GX + 1) * B + k])
+        dz = f4(zi - scr[(GX + 2) * B + k])
         vx = vxi - scr[GV * B + k]
         vy = vyi - scr[(GV + 1) * B + k]
         vz = vzi - scr[(GV + 2) * B + k]
         rhoj = scr[GRHO * B + k]
-        fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
-                                     vz, rhoi, rhoj, iri, scr[GIRHO * B + k], pri, scr[GPR2 * B + k], ci,
-                                     scr[GC * B + k])
-        fv = fac * vdotr
+        fac, vdotr, scal, kv = _pair(kid, h4, sd4, sw4, e24, al4, be4, ea4, et4, dx, dy, dz, f4(vx), f4(vy), f4(vz),
+                                     rhoi4, f4(rhoj), iri4, f4(scr[GIRHO * B + k]), pri4, f4(scr[GPR2 * B + k]), ci4,
+                                     f4(scr[GC * B + k]), F32)
         sf = scal * fac
-        tx = sf * dx - kv * vx
-        ty = sf * dy - kv * vy
-        tz = sf * dz - kv * vz
-        hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz))
-        dr = 2.0 * (rhoj - rhoi) * fac
-        scr[OFV * B + k] = fv
+        tx = np.float64(sf * dx - kv * f4(vx))
+        ty = np.float64(sf * dy - kv * f4(vy))
+        tz = np.float64(sf * dz - kv * f4(vz))
+        scr[OFV * B + k] = fac * vdotr
         scr[OT * B + k] = tx
         scr[(OT + 1) * B + k] = ty
         scr[(OT + 2) * B + k] = tz
-        scr[OHV * B + k] = hv
-        scr[ODR * B + k] = dr
+        scr[OHV * B + k] = 0.5 * (vx * tx + vy * ty + vz * tz)  # in float64: sum m (v.a + de) = 0 exactly
+        scr[ODR * B + k] = 2.0 * (rhoj - rhoi) * fac
     mi = vi * rhoi
     drho = dif = ax = ay = az = de = 0.0
     for k in range(m):                                  # (3) both halves

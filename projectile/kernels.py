@@ -18,19 +18,35 @@ KERNELS = {"cubic_spline": CUBIC_SPLINE, "wendland_c2": WENDLAND_C2}
 SUPPORT = 2.0  # support radius in units of h, both kernels
 
 
+def constants(dtype):
+    """The numbers the kernels and the pair terms use, in one floating type (``F64``, ``F32``),
+    so that the same code runs in either precision (a float64 literal would promote a float32
+    expression to float64): indices ZERO, QUARTER, HALF, THREE_QUARTERS, ONE, TWO, THREE, and
+    the cubic spline's and Wendland C2's normalisations."""
+    return tuple(dtype(c) for c in (0.0, 0.25, 0.5, 0.75, 1.0, 2.0, 3.0, 1.0 / math.pi, 21.0 / (16.0 * math.pi),
+                                    -105.0 / (16.0 * math.pi)))
+
+
+ZERO, QUARTER, HALF, THREE_QUARTERS, ONE, TWO, THREE, SIGMA_CS, SIGMA_W, DSIGMA_W = range(10)
+F64 = constants(np.float64)
+F32 = constants(np.float32)
+
+
 @njit(cache=True, inline="always")
-def shape(kernel_id, q):
+def shape(kernel_id, q, k=F64):
     """Dimensionless kernel f(q) and its derivative f'(q), W = sigma f / h^3, dW/dr = sigma f' / h^4,
     written without branches (so that the pair loop vectorises): cubic spline with t = max(2 - q, 0),
     u = max(1 - q, 0): f = t^3/4 - u^3, f' = -3/4 t^2 + 3 u^2 (the two pieces above, sigma = 1/pi);
-    Wendland C2 with t = max(1 - q/2, 0): f = t^4 (2 q + 1), f' = -5 q t^3 (sigma = 21/(16 pi))."""
+    Wendland C2 with t = max(1 - q/2, 0): f = t^4 (2 q + 1), f' = -5 q t^3 (sigma = 21/(16 pi)).
+    ``k``: ``constants`` in the precision of q."""
     if kernel_id == CUBIC_SPLINE:
-        t = max(2.0 - q, 0.0)
-        u = max(1.0 - q, 0.0)
-        return (0.25 * t * t * t - u * u * u) / math.pi, (3.0 * u * u - 0.75 * t * t) / math.pi
-    t = max(1.0 - 0.5 * q, 0.0)
+        t = max(k[TWO] - q, k[ZERO])
+        u = max(k[ONE] - q, k[ZERO])
+        return ((k[QUARTER] * t * t * t - u * u * u) * k[SIGMA_CS],
+                (k[THREE] * u * u - k[THREE_QUARTERS] * t * t) * k[SIGMA_CS])
+    t = max(k[ONE] - k[HALF] * q, k[ZERO])
     t3 = t * t * t
-    return 21.0 / (16.0 * math.pi) * t3 * t * (2.0 * q + 1.0), -105.0 / (16.0 * math.pi) * q * t3
+    return k[SIGMA_W] * t3 * t * (k[TWO] * q + k[ONE]), k[DSIGMA_W] * q * t3
 
 
 @njit(cache=True, inline="always")

@@ -101,10 +101,11 @@ def fresh_rates(st, s):
 
 
 def test_verlet_lists_give_the_rates_of_fresh_lists_at_every_step():
-    """A jittered lattice block with random velocities of 40 m/s: at every step the rates (drho/dt,
-    a, de/dt) from the kept lists equal those from lists built afresh at that state, to
-    round-off (the renewal test is exact); the lists are renewed, but not at every step, and
-    between renewals the particle order does not change."""
+    """A jittered lattice block with random velocities of 40 m/s: at every step each pair within
+    2h is in the kept lists (the renewal test is exact) and the rates (drho/dt, a, de/dt) equal
+    those from lists built afresh at that state (to the rounding of the single-precision pair
+    terms, whose sums depend on the order: 1e-7 of the largest rate); the lists are renewed, but
+    not at every step, and between renewals the particle order does not change."""
     rng = np.random.default_rng(11)
     g = (np.arange(12) + 0.5) * DX
     x = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T + rng.normal(0, 0.05 * DX, (1728, 3))
@@ -119,8 +120,10 @@ def test_verlet_lists_give_the_rates_of_fresh_lists_at_every_step():
         s.drift(dt)
         want = fresh_rates(st, s)           # at the drifted positions and predicted velocities
         s.kick(dt)
+        listed = {(i, int(j)) for i in range(st.n) for j in s._lists[i, :s._count[i]]}
+        assert {tuple(p) for p in cKDTree(st.x).query_pairs(2.0 * s.h)} <= listed
         for got, want in zip([st.by_id(k) for k in ("drho", "a", "de")], want):
-            assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()
+            assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max()
         if s.rebuilds == rebuilds:
             assert np.array_equal(st.ids, ids)
     print(f"{s.rebuilds} list renewals in {steps} steps")

@@ -89,6 +89,11 @@ def test_rates_equal_pair_by_pair_evaluation(hdx, strength, kernel):
     cols = [slice(0, 1), slice(1, 4), slice(4, 5)]
     if isinstance(strength, ElasticPlasticHydro):
         cols.append(slice(5, 14))
+    # a bird without strength takes its pair terms in single precision (``interactions``): each term
+    # then carries a relative rounding of a few 2^-24 (~1e-7) and a rate, a sum of up to a hundred
+    # such terms of both signs, ~1e-6 of the largest (measured 0.6-4.6e-7); 1e-5 leaves a margin
+    # while a wrong term shows at 1e-2 and more. The strength path is double precision throughout.
+    tol = 1e-9 if isinstance(strength, ElasticPlasticHydro) else 1e-5
     for c in cols:
         scale = np.abs(ref[:, c]).max()
-        assert np.abs(got[:, c] - ref[:, c]).max() <= 1e-9 * scale, c
+        assert np.abs(got[:, c] - ref[:, c]).max() <= tol * scale, c
