@@ -28,8 +28,9 @@ from numba import njit
 
 @dataclass
 class ContactResult:
-    """Forces on particles (n, 3) and nodes (n_nodes, 3) [N]; per particle the face hit (-1: none),
-    the barycentric weights of the contact point and the gap [m]."""
+    """Forces on particles (n, 3) and nodes (n_nodes, 3) [N]; per particle the face hit (-1: none)
+    and, where a face is hit, the barycentric weights of the contact point and the gap [m] (not
+    set for the other particles)."""
     particle_force: np.ndarray
     node_force: np.ndarray
     face: np.ndarray
@@ -119,20 +120,24 @@ def _face_grid(nodes, tris, lo, cs, shape, pad):
 
 
 @njit(cache=True)
-def _particle_contact(px, pv, stiff, damp, nodes, nv, tris, normals, centres, radii, lo, cs, shape,
+def _particle_contact(px, pv, stiff, mass, zeta, nodes, nv, tris, normals, centres, radii, lo, cs, shape,
                       start, items, d0, depth, force, face, weights, gap):
     nx, ny, nz = shape[0], shape[1], shape[2]
+    ics = 1.0 / cs
     for i in range(px.shape[0]):
         face[i] = -1
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
         p0, p1, p2 = px[i, 0], px[i, 1], px[i, 2]
-        ix = int(math.floor((p0 - lo[0]) / cs))
-        iy = int(math.floor((p1 - lo[1]) / cs))
-        iz = int(math.floor((p2 - lo[2]) / cs))
-        if ix < 0 or iy < 0 or iz < 0 or ix >= nx or iy >= ny or iz >= nz:
+        fz = (p2 - lo[2]) * ics                 # one axis first: most particles end here
+        if not (0.0 <= fz < nz):
             continue
+        fx = (p0 - lo[0]) * ics
+        fy = (p1 - lo[1]) * ics
+        if not (0.0 <= fx < nx and 0.0 <= fy < ny):
+            continue
+        ix, iy, iz = min(int(fx), nx - 1), min(int(fy), ny - 1), min(int(fz), nz - 1)
         c = ix + nx * (iy + ny * iz)
         best = 1e300
         for k in range(start[c], start[c + 1]):
@@ -168,7 +173,8 @@ def _particle_contact(px, pv, stiff, damp, nodes, nv, tris, normals, centres, ra
                 vq = (weights[i, 0] * nv[tris[t, 0], d] + weights[i, 1] * nv[tris[t, 1], d]
                       + weights[i, 2] * nv[tris[t, 2], d])
                 vn += (pv[i, d] - vq) * normals[t, d]
-            fn = max(stiff[i] * (d0 - gap[i]) - damp[i] * vn, 0.0)
+            damp = 2.0 * zeta * math.sqrt(stiff[i] * mass[i])
+            fn = max(stiff[i] * (d0 - gap[i]) - damp * vn, 0.0)
             force[i, 0] = fn * normals[t, 0]
             force[i, 1] = fn * normals[t, 1]
             force[i, 2] = fn * normals[t, 2]
@@ -268,14 +274,16 @@ class ContactSurface:
         """Contact of particles at ``px`` (n, 3) moving at ``pv`` with masses ``mass`` [kg], penalty
         stiffnesses ``stiffness`` (n,) [N/m] and damping ratio ``zeta``; ``node_v`` the surface node
         velocities (default at rest)."""
-        node_v = np.zeros_like(self.nodes) if node_v is None else node_v
-        damp = 2.0 * zeta * np.sqrt(stiffness * mass)
+        if node_v is None:
+            if getattr(self, "_at_rest", None) is None or self._at_rest.shape != self.nodes.shape:
+                self._at_rest = np.zeros_like(self.nodes)
+            node_v = self._at_rest
         n = len(px)
         force = np.empty((n, 3))
         face = np.empty(n, np.int64)
-        weights = np.zeros((n, 3))
-        gap = np.zeros(n)
-        _particle_contact(px, pv, stiffness, damp, self.nodes, node_v, self.tris, self.normals,
+        weights = np.empty((n, 3))
+        gap = np.empty(n)
+        _particle_contact(px, pv, stiffness, mass, float(zeta), self.nodes, node_v, self.tris, self.normals,
                           self.centres, self.radii, self.lo, self.cs,
                           self.shape, self.start, self.items, self.d0, self.depth, force, face,
                           weights, gap)
