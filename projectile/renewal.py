@@ -51,17 +51,19 @@ def spread(x, x_ref):
 
 
 @njit(cache=True)
-def boxes(cc, nx, ny, nz, x_ref):
-    """Boxes of 2 x 2 x 2 cells from the cell coordinates ``cc`` (n, 3) of a build: (box shape (3,),
-    start offsets (n_box + 1), members (n) grouped by box, their build positions (n, 3) in that
-    order)."""
-    shape = np.array([(nx + 1) // 2, (ny + 1) // 2, (nz + 1) // 2])
-    nbox = shape[0] * shape[1] * shape[2]
+def boxes(cc, nx, ny, nz, x_ref, edge, h, rc):
+    """Boxes of 2 x 2 x 2 cells (edges ``edge``) from the cell coordinates ``cc`` (n, 3) of a
+    build: (start offsets (n_box + 1), members (n) grouped by box, their build positions (n, 3)
+    in that order, and for each box the occupied boxes up to ``REACH`` apart that come after it
+    (itself included) as offsets (n_box + 1) into their indices and the threshold
+    max(rc, gap) - 2h of each pair)."""
+    bx, by, bz = (nx + 1) // 2, (ny + 1) // 2, (nz + 1) // 2
+    nbox = bx * by * bz
     n = cc.shape[0]
     key = np.empty(n, np.int64)
     start = np.zeros(nbox + 1, np.int64)
     for i in range(n):
-        key[i] = cc[i, 0] // 2 + shape[0] * (cc[i, 1] // 2 + shape[1] * (cc[i, 2] // 2))
+        key[i] = cc[i, 0] // 2 + bx * (cc[i, 1] // 2 + by * (cc[i, 2] // 2))
         start[key[i] + 1] += 1
     for b in range(nbox):
         start[b + 1] += start[b]
@@ -74,7 +76,32 @@ def boxes(cc, nx, ny, nz, x_ref):
     for k in range(n):
         for d in range(3):
             ref[k, d] = x_ref[members[k], d]
-    return shape, start, members, ref
+    near_start = np.zeros(nbox + 1, np.int64)
+    for sweep in range(2):                  # count, then fill
+        if sweep == 1:
+            for a in range(nbox):
+                near_start[a + 1] += near_start[a]
+            near = np.empty(near_start[-1], np.int64)
+            thr = np.empty(near_start[-1])
+            fill = near_start[:-1].copy()
+        for a in range(nbox):
+            if start[a] == start[a + 1]:
+                continue
+            ax, ay, az = a % bx, (a // bx) % by, a // (bx * by)
+            for oz in range(0, min(REACH + 1, bz - az)):
+                for oy in range(max(-REACH, -ay), min(REACH + 1, by - ay)):
+                    for ox in range(max(-REACH, -ax), min(REACH + 1, bx - ax)):
+                        b = a + ox + bx * (oy + by * oz)
+                        if (oz == 0 and (oy < 0 or (oy == 0 and ox < 0))) or start[b] == start[b + 1]:
+                            continue        # each pair of boxes once, occupied ones only
+                        if sweep == 0:
+                            near_start[a + 1] += 1
+                        else:
+                            g2 = max(abs(ox) - 1, 0) ** 2 + max(abs(oy) - 1, 0) ** 2 + max(abs(oz) - 1, 0) ** 2
+                            near[fill[a]] = b
+                            thr[fill[a]] = max(rc, edge * math.sqrt(g2)) - 2.0 * h
+                            fill[a] += 1
+    return start, members, ref, near_start, near, thr
 
 
 @njit(cache=True, inline="always")
@@ -138,46 +165,31 @@ def _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def unlisted_pair_within(x, shape, start, members, ref, edge, h, rc, cur, dev, mu, rad):
+def unlisted_pair_within(x, start, members, ref, near_start, near, thr, h, rc, cur, dev, mu, rad):
     """True if a pair built at or beyond ``rc`` is now closer than 2h (tests 2 and 3 above, for
-    box pairs up to ``REACH`` apart; the caller has checked the global bound for the rest).
-    ``ref`` holds the build positions in box order (``boxes``); ``cur`` (n, 3), ``dev`` (n),
-    ``mu`` (n_box, 9) and ``rad`` (n_box) are work space."""
+    the box pairs of ``boxes``; the caller has checked the global bound for the rest). ``cur``
+    (n, 3), ``dev`` (n), ``mu`` (n_box, 9) and ``rad`` (n_box) are work space."""
     nbox = start.shape[0] - 1
     for b in prange(nbox):
         _box_statistics(b, x, start, members, ref, cur, dev, mu, rad)
-    w1 = 2 * REACH + 1
-    thr = np.empty(w1 * w1 * (REACH + 1))   # max(skin, gap - 2h) per box offset
-    for oz in range(REACH + 1):
-        for oy in range(-REACH, REACH + 1):
-            for ox in range(-REACH, REACH + 1):
-                g2 = max(abs(ox) - 1, 0) ** 2 + max(abs(oy) - 1, 0) ** 2 + max(abs(oz) - 1, 0) ** 2
-                thr[ox + REACH + w1 * (oy + REACH + w1 * oz)] = max(rc, edge * math.sqrt(g2)) - 2.0 * h
     s2 = 4.0 * h * h
     rc2 = rc * rc
     hits = np.zeros(DEAL, np.int64)
     for t in prange(DEAL):                  # boxes dealt round-robin: the open ones cluster
         for a in range(t, nbox, DEAL):
-            if start[a] == start[a + 1] or hits[t] > 0:
-                continue
-            ax = a % shape[0]
-            ay = (a // shape[0]) % shape[1]
-            az = a // (shape[0] * shape[1])
-            for oz in range(0, min(REACH + 1, shape[2] - az)):
-                for oy in range(max(-REACH, -ay), min(REACH + 1, shape[1] - ay)):
-                    for ox in range(max(-REACH, -ax), min(REACH + 1, shape[0] - ax)):
-                        if hits[t] > 0 or (oz == 0 and (oy < 0 or (oy == 0 and ox < 0))):
-                            continue                # each pair of boxes once
-                        b = a + ox + shape[0] * (oy + shape[1] * oz)
-                        slack = thr[ox + REACH + w1 * (oy + REACH + w1 * oz)] - rad[a] - rad[b]
-                        m2 = (mu[a, 0] - mu[b, 0]) ** 2 + (mu[a, 1] - mu[b, 1]) ** 2 + (mu[a, 2] - mu[b, 2]) ** 2
-                        if start[b] == start[b + 1] or (slack >= 0.0 and m2 <= slack * slack):
-                            continue                # (2) the local bound holds
-                        g0 = max(mu[b, 3] - mu[a, 6], mu[a, 3] - mu[b, 6], 0.0)
-                        g1 = max(mu[b, 4] - mu[a, 7], mu[a, 4] - mu[b, 7], 0.0)
-                        g2 = max(mu[b, 5] - mu[a, 8], mu[a, 5] - mu[b, 8], 0.0)
-                        if g0 * g0 + g1 * g1 + g2 * g2 >= s2:
-                            continue                # the boxes are now 2h apart
-                        need = slack + rad[a] + rad[b] - math.sqrt(m2)
-                        hits[t] += _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2)
+            for q in range(near_start[a], near_start[a + 1]):
+                if hits[t] > 0:
+                    break
+                b = near[q]
+                slack = thr[q] - rad[a] - rad[b]
+                m2 = (mu[a, 0] - mu[b, 0]) ** 2 + (mu[a, 1] - mu[b, 1]) ** 2 + (mu[a, 2] - mu[b, 2]) ** 2
+                if slack >= 0.0 and m2 <= slack * slack:
+                    continue                # (2) the local bound holds
+                g0 = max(mu[b, 3] - mu[a, 6], mu[a, 3] - mu[b, 6], 0.0)
+                g1 = max(mu[b, 4] - mu[a, 7], mu[a, 4] - mu[b, 7], 0.0)
+                g2 = max(mu[b, 5] - mu[a, 8], mu[a, 5] - mu[b, 8], 0.0)
+                if g0 * g0 + g1 * g1 + g2 * g2 >= s2:
+                    continue                # the boxes are now 2h apart
+                need = slack + rad[a] + rad[b] - math.sqrt(m2)
+                hits[t] += _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2)
     return hits.sum() > 0
