@@ -5,10 +5,12 @@ by the pair loop, per second of stepping) after a warm-up, and the time split be
 loop, the rest of the SPH step and the contact. With ``--pysph PYTHON`` it also runs the PySPH
 peer (``shared/peers/pysph_gelatine.py``) on the same bird right after, and prints the ratios.
 
-Two birdstrike models are measured: the case's own (linear EOS, Newtonian viscosity: the pair loop
-also computes the velocity gradient and the deviatoric stress) and the peer's (Tait EOS gamma = 7,
-c0 = 1500 m/s, rho0 = 1000, inviscid, alpha = 0.1, beta = 0, 100 m/s), so that like is compared
-with like. PySPH counts its 3-layer particle wall in its particles; birdstrike's wall is a mesh.
+Two birdstrike models are measured: the case's own (linear EOS, Newtonian viscosity, density
+diffusion and artificial stress) and the peer's, the terms of PySPH's WCSPHScheme as the peer
+script sets it (Tait EOS gamma = 7, c0 = 1500 m/s, rho0 = 1000, inviscid, alpha = 0.1, beta = 0,
+100 m/s; no density diffusion, as its delta_sph=False, and no artificial stress, as its
+tensile_correction=False), so that like is compared with like. PySPH adds the XSPH velocity
+correction, birdstrike the energy equation. PySPH counts its 3-layer particle wall in its particles; birdstrike's wall is a mesh.
 The ratios are therefore given per step of the same bird (steps/s) and in each code's own
 particle-steps/s.
 
@@ -74,7 +76,8 @@ def run_pysph(args):
 PEER_MODEL = ["projectile.density=1000", "projectile.velocity=100", "projectile.eos.kind='murnaghan'",
               "projectile.eos.rho0=1000", f"projectile.eos.k0={1000 * 1500 ** 2 / 7}",
               "projectile.eos.gamma=7", "projectile.strength.kind='none'", "projectile.numerics.alpha=0.1",
-              "projectile.numerics.beta=0", "projectile.numerics.cfl=0.25"]
+              "projectile.numerics.beta=0", "projectile.numerics.cfl=0.25", "projectile.numerics.delta=0",
+              "projectile.numerics.artificial_stress=0"]
 
 
 def measure(args, sets):

@@ -88,27 +88,30 @@ def _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
     srho = rhoi + rhoj
     ie = k[ONE] / ((r2 + eps2) * srho)                 # 1 / ((r^2 + 0.01 h^2) (rho_i + rho_j))
     mu = h * min(vdotr, k[ZERO]) * srho * ie
-    f = sw_dp * wq
-    f = f * f
-    scal = (pri + prj + (-alpha * k[HALF] * (ci + cj) * mu + beta * mu * mu) * k[TWO] * (r2 + eps2) * ie
-            + eps_as * (max(-pri, k[ZERO]) + max(-prj, k[ZERO])) * f * f)
+    scal = pri + prj + (-alpha * k[HALF] * (ci + cj) * mu + beta * mu * mu) * k[TWO] * (r2 + eps2) * ie
+    if eps_as is not None:                              # (None: no artificial stress, compiled out)
+        f = sw_dp * wq
+        f = f * f
+        scal += eps_as * (max(-pri, k[ZERO]) + max(-prj, k[ZERO])) * f * f
     kv = k[TWO] * eta * fac * r2 * srho * ie * iri * irj
     return fac, vdotr, scal, kv
 
 
 @njit(fastmath=True, error_model="numpy", cache=True, inline="always")
 def _add_j(buf, j, mi, vi, fv, tx, ty, tz, hv, dr):
-    """j's half of a pair: m_i times the pair's rates (V_i for the diffusion sum) into j's row."""
+    """j's half of a pair: m_i times the pair's rates (V_i for the diffusion sum, unless ``dr`` is
+    None: no diffusion) into j's row."""
     buf[j, 0] += mi * fv
     buf[j, 1] += mi * tx
     buf[j, 2] += mi * ty
     buf[j, 3] += mi * tz
     buf[j, 4] += mi * hv
-    buf[j, DIF] += vi * dr
+    if dr is not None:
+        buf[j, DIF] += vi * dr
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta):
+def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta, diffuse):
     """Compute the ``m`` pairs (i, idx[:m]) of a bird without strength and add them to both sides
     in ``buf``: gather into the scratch, a vectorised loop over it, then both halves."""
     sd = 1.0 / (h * h * h * h)
@@ -125,7 +128,11 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
     vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
     rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
     f4 = np.float32
-    h4, sd4, sw4, e24, al4, be4, ea4, et4 = f4(h), f4(sd), f4(sw_dp), f4(eps2), f4(alpha), f4(beta), f4(eps_as), f4(eta)
+    h4, sd4, sw4, e24, al4, be4, et4 = f4(h), f4(sd), f4(sw_dp), f4(eps2), f4(alpha), f4(beta), f4(eta)
+    if eps_as is None:
+        ea4 = None
+    else:
+        ea4 = f4(eps_as)
     rhoi4, iri4, pri4, ci4 = f4(rhoi), f4(iri), f4(pri), f4(ci)
     for k in range(m):                                  # (2) pair terms, vectorised, in float32
         dx = f4(xi - scr[GX * B + k])
@@ -147,7 +154,8 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
         scr[(OT + 1) * B + k] = ty
         scr[(OT + 2) * B + k] = tz
         scr[OHV * B + k] = 0.5 * (vx * tx + vy * ty + vz * tz)  # in float64: sum m (v.a + de) = 0 exactly
-        scr[ODR * B + k] = 2.0 * (rhoj - rhoi) * fac
+        if diffuse is not None:
+            scr[ODR * B + k] = 2.0 * (rhoj - rhoi) * fac
     mi = vi * rhoi
     drho = dif = ax = ay = az = de = 0.0
     for k in range(m):                                  # (3) both halves
@@ -159,9 +167,12 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
         ty = scr[(OT + 1) * B + k]
         tz = scr[(OT + 2) * B + k]
         hv = scr[OHV * B + k]
-        dr = scr[ODR * B + k]
         drho += mj * fv
-        dif -= vj * dr
+        if diffuse is None:
+            dr = None
+        else:
+            dr = scr[ODR * B + k]
+            dif -= vj * dr
         ax -= mj * tx
         ay -= mj * ty
         az -= mj * tz
@@ -172,11 +183,12 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
     buf[i, 2] += ay
     buf[i, 3] += az
     buf[i, 4] += de
-    buf[i, DIF] += dif
+    if diffuse is not None:
+        buf[i, DIF] += dif
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, w_dp, eta):
+def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, w_dp, eta, diffuse):
     """The same for a bird with a deviatoric stress (and so the velocity gradient): one scalar
     loop that adds each pair to both sides at once (the 15 terms per pair do not pay for a
     vectorised pass through the scratch); ``acc`` (BUF_WIDTH or more) takes i's sums."""
@@ -216,7 +228,6 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
         t1 = scal * gy - kv * vy - fy
         t2 = scal * gz - kv * vz - fz
         hv = 0.5 * (scal * fv - kv * (vx * vx + vy * vy + vz * vz) - (vx * fx + vy * fy + vz * fz))
-        dr = 2.0 * (rhoj - rhoi) * fac
         vj = rec[j, VOL]
         mj = vj * rhoj
         acc[0] += mj * fv
@@ -224,7 +235,11 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
         acc[2] -= mj * t1
         acc[3] -= mj * t2
         acc[4] += mj * hv
-        acc[DIF] -= dr * vj
+        if diffuse is None:
+            dr = None
+        else:
+            dr = 2.0 * (rhoj - rhoi) * fac
+            acc[DIF] -= dr * vj
         _add_j(buf, j, mi, vi, fv, t0, t1, t2, hv, dr)
         v3 = (vx, vy, vz)
         g3 = (gx, gy, gz)
@@ -238,8 +253,8 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _chunk(i0, i1, rec, pos, lists, count, inner, h, kid, alpha, beta, eps_as, w_dp, strength, eta, buf, scr, keep,
-           near):
+def _chunk(i0, i1, rec, pos, lists, count, inner, h, kid, alpha, beta, eps_as, w_dp, strength, eta, diffuse, buf, scr,
+           keep, near):
     """Every pair (i, j) of the half lists with i in [i0, i1) and r_ij < 2h; both halves go to this
     worker's ``buf``; ``scr`` is the worker's batch scratch, ``keep`` and ``near`` (a list's
     length) its distance test and compacted list. Returns the number of ordered interactions
@@ -264,9 +279,10 @@ def _chunk(i0, i1, rec, pos, lists, count, inner, h, kid, alpha, beta, eps_as, w
         for k0 in range(0, m, BATCH):
             nb = min(BATCH, m - k0)
             if strength:
-                _flush_strength(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
+                _flush_strength(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta,
+                                diffuse)
             else:
-                _flush(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta)
+                _flush(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta, diffuse)
         total += 2 * m
     return total
 
@@ -275,8 +291,10 @@ def _chunk(i0, i1, rec, pos, lists, count, inner, h, kid, alpha, beta, eps_as, w
 def interact(rec, pos, lists, count, inner, h, kid, alpha, beta, delta_hc0, eps_as, w_dp, strength, eta, bufs, scratch,
              out):
     """Rates of all particles into ``out`` from the half lists ``lists[i, :count[i]]``
-    (``neighbours.half_lists``, built with a reach above 2h), of which the first ``inner[i]`` are
-    known to lie within 2h. For a bird with strength ``rec`` is (n, REC_WIDTH), ``out``
+    (``neighbours.half_lists``, built with a reach above 2h), of which the first ``inner[i]``,
+    built within 2h - skin, are taken without a distance test (beyond 2h the kernel adds
+    nothing). ``delta_hc0`` (delta h c0 of the diffusion) and ``eps_as`` (the artificial stress
+    epsilon) may be None: the term is then compiled out. For a bird with strength ``rec`` is (n, REC_WIDTH), ``out``
     (n, OUT_WIDTH) and ``bufs`` (n_workers, n, BUF_WIDTH), one accumulation buffer per parallel
     worker; without strength they have FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
     columns (halving the memory each pass touches). ``scratch`` (n_workers, SCRATCH_ROWS
@@ -294,17 +312,18 @@ def interact(rec, pos, lists, count, inner, h, kid, alpha, beta, delta_hc0, eps_
         near = np.empty(lists.shape[1], np.int64)
         for b in range(t, nblock, nchunk):
             counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, lists, count, inner, h, kid, alpha,
-                                beta, eps_as, w_dp, strength, eta, bufs[t], scratch[t], keep, near)
+                                beta, eps_as, w_dp, strength, eta, delta_hc0, bufs[t], scratch[t], keep, near)
     for i in prange(n):
         for k in range(5):
             acc = 0.0
             for t in range(nchunk):
                 acc += bufs[t, i, k]
             out[i, k] = acc
-        dif = 0.0
-        for t in range(nchunk):
-            dif += bufs[t, i, DIF]
-        out[i, 0] += delta_hc0 * dif
+        if delta_hc0 is not None:
+            dif = 0.0
+            for t in range(nchunk):
+                dif += bufs[t, i, DIF]
+            out[i, 0] += delta_hc0 * dif
         if strength:
             for k in range(9):
                 acc = 0.0

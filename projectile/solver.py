@@ -187,8 +187,9 @@ class SPHSolver:
              self._strong, self._rec, st.p, st.c)
         t0 = time.perf_counter()
         self.pairs = interact(self._rec, st.x, self._lists, self._count, self._inner, self.h, self.kid, self.num.alpha,
-                              self.num.beta, self.num.delta * self.h * self.c0,
-                              self.num.artificial_stress, self.w_dp, self._strong,
+                              self.num.beta, self.num.delta * self.h * self.c0 if self.num.delta > 0 else None,
+                              self.num.artificial_stress if self.num.artificial_stress > 0 else None,
+                              self.w_dp, self._strong,
                               self.strength_params[0] if self.strength_id == FLUID else 0.0,
                               self._bufs, self._scratch, self._out)
         self.last_pair_time = time.perf_counter() - t0

@@ -57,13 +57,16 @@ def reference(st, s, eta):
     return out
 
 
-def cloud(n, hdx, strength, kernel, seed=3):
+def cloud(n, hdx, strength, kernel, seed=3, plain=False):
+    """A disordered cloud; ``plain``: without density diffusion and artificial stress (the pair
+    loop then compiles those terms out)."""
     rng = np.random.default_rng(seed)
     side = DX * round(n ** (1 / 3))
     x = rng.random((n, 3)) * side
     st = ParticleState(x=x, v=rng.normal(0, 20.0, (n, 3)), m=np.full(n, 1000.0 * DX ** 3),
                        rho=rng.uniform(960.0, 1040.0, n))
-    num = Numerics(kernel=kernel, hdx=hdx, tension_cutoff=-5e7, artificial_stress=0.3, density_floor=0.5)
+    num = Numerics(kernel=kernel, hdx=hdx, tension_cutoff=-5e7, artificial_stress=0.0 if plain else 0.3,
+                   delta=0.0 if plain else 0.1, density_floor=0.5)
     s = SPHSolver(st, Polynomial.linear(1000.0, 2.25e9), strength, num, DX, lost_radius=10.0)
     if strength.model_id == ElasticPlasticHydro.model_id:   # give every particle a deviatoric stress
         st.s[:] = rng.normal(0, 3e6, (n, 6))
@@ -72,14 +75,16 @@ def cloud(n, hdx, strength, kernel, seed=3):
     return st, s
 
 
-@pytest.mark.parametrize("hdx, strength, kernel", [
-    (1.3, Fluid(0.5), "cubic_spline"),
-    (1.3, ElasticPlasticHydro(), "wendland_c2"),
-    (2.6, Fluid(0.5), "wendland_c2"),
-    (2.6, ElasticPlasticHydro(), "cubic_spline"),
+@pytest.mark.parametrize("hdx, strength, kernel, plain", [
+    (1.3, Fluid(0.5), "cubic_spline", False),
+    (1.3, ElasticPlasticHydro(), "wendland_c2", False),
+    (2.6, Fluid(0.5), "wendland_c2", False),
+    (2.6, ElasticPlasticHydro(), "cubic_spline", False),
+    (1.3, Fluid(0.5), "cubic_spline", True),
+    (1.3, ElasticPlasticHydro(), "cubic_spline", True),
 ])
-def test_rates_equal_pair_by_pair_evaluation(hdx, strength, kernel):
-    st, s = cloud(900, hdx, strength, kernel)
+def test_rates_equal_pair_by_pair_evaluation(hdx, strength, kernel, plain):
+    st, s = cloud(900, hdx, strength, kernel, plain=plain)
     eta = strength.viscosity if isinstance(strength, Fluid) else 0.0
     ref = reference(st, s, eta)
     got = np.column_stack([st.drho, st.a, st.de, st.gradv])
