@@ -25,6 +25,23 @@ from numba import njit, prange
 
 
 @njit(cache=True)
+def counting_sort(key, nbin):
+    """Offsets (nbin + 1) and the order (n) that groups the indices by ``key`` (values in
+    [0, nbin)), stable within a group."""
+    start = np.zeros(nbin + 1, np.int64)
+    for i in range(key.shape[0]):
+        start[key[i] + 1] += 1
+    for c in range(nbin):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(key.shape[0], np.int64)
+    for i in range(key.shape[0]):
+        order[fill[key[i]]] = i
+        fill[key[i]] += 1
+    return start, order
+
+
+@njit(cache=True)
 def cell_sort(x, cell, max_rows, dense_per_particle=16):
     """Sort order, start offsets and grid shape for positions ``x`` (n, 3) in cells of edges
     ``cell`` (3,) [m].
@@ -58,20 +75,11 @@ def cell_sort(x, cell, max_rows, dense_per_particle=16):
         iy = min(int((x[i, 1] - lo[1]) / cell[1]), ny - 1)
         iz = min(int((x[i, 2] - lo[2]) / cell[2]), nz - 1)
         key[i] = ix + nx * (iy + ny * iz)
-    nbin = nx * nrow if dense else nrow
-    start = np.zeros(nbin + 1, np.int64)
     if dense:                                       # counting sort by cell
-        for i in range(n):
-            start[key[i] + 1] += 1
-        for c in range(nbin):
-            start[c + 1] += start[c]
-        fill = start[:-1].copy()
-        perm = np.empty(n, np.int64)
-        for i in range(n):
-            perm[fill[key[i]]] = i
-            fill[key[i]] += 1
+        start, perm = counting_sort(key, nx * nrow)
     else:                                           # stable sort by (row, ix), rows' offsets
         perm = np.argsort(key, kind="mergesort")
+        start = np.zeros(nrow + 1, np.int64)
         for i in range(n):
             start[key[i] // nx + 1] += 1
         for r in range(nrow):

@@ -26,6 +26,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .neighbours import counting_sort
+
 REACH = 2   # box pairs up to this many boxes apart (each way) get the local bound
 DEAL = 64   # groups of boxes the exact test deals out to the threads
 
@@ -61,17 +63,9 @@ def boxes(cc, nx, ny, nz, x_ref, edge, h, rc):
     nbox = bx * by * bz
     n = cc.shape[0]
     key = np.empty(n, np.int64)
-    start = np.zeros(nbox + 1, np.int64)
     for i in range(n):
         key[i] = cc[i, 0] // 2 + bx * (cc[i, 1] // 2 + by * (cc[i, 2] // 2))
-        start[key[i] + 1] += 1
-    for b in range(nbox):
-        start[b + 1] += start[b]
-    fill = start[:-1].copy()
-    members = np.empty(n, np.int64)
-    for i in range(n):
-        members[fill[key[i]]] = i
-        fill[key[i]] += 1
+    start, members = counting_sort(key, nbox)
     ref = np.empty((n, 3))
     for k in range(n):
         for d in range(3):
