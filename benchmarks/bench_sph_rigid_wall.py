@@ -14,6 +14,9 @@ correction, birdstrike the energy equation. PySPH counts its 3-layer particle wa
 The ratios are therefore given per step of the same bird (steps/s) and in each code's own
 particle-steps/s.
 
+With ``--pysph`` each round measures birdstrike before and after PySPH and takes the mean of the
+two, so that a steady drift of the machine's speed cancels in the ratios.
+
     python benchmarks/bench_sph_rigid_wall.py [--count 15872] [--steps 200] [--pysph pysph-venv/bin/python]
         [--repeat N]
 """
@@ -48,7 +51,12 @@ def main():
         peer = run_pysph(args) if args.pysph else None
         if peer:
             pps, sps = peer
+            # birdstrike again right after PySPH, and the mean of the two: the machine's speed
+            # drifts from minute to minute, and bracketing PySPH's run cancels a steady drift
+            after = {name: measure(args, sets) for name, sets in runs.items()}
+            ours = {name: tuple(0.5 * (a + b) for a, b in zip(ours[name], after[name])) for name in runs}
             for name, (ps, steps_s) in ours.items():
+                print(f"  birdstrike ({name}), mean of the runs before and after PySPH: {ps / 1e6:.3f} M particle-steps/s")
                 ratios[name].append((steps_s / sps, ps / 1e6 / pps))
                 print(f"  ratio birdstrike ({name}) / PySPH: {steps_s / sps:.2f}x steps/s of the same bird, "
                       f"{ps / 1e6 / pps:.2f}x particle-steps/s (PySPH's count includes its wall)")
