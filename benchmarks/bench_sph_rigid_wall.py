@@ -10,9 +10,9 @@ diffusion and artificial stress) and the peer's, the terms of PySPH's WCSPHSchem
 script sets it (Tait EOS gamma = 7, c0 = 1500 m/s, rho0 = 1000, inviscid, alpha = 0.1, beta = 0,
 100 m/s; no density diffusion, as its delta_sph=False, and no artificial stress, as its
 tensile_correction=False), so that like is compared with like. PySPH adds the XSPH velocity
-correction, birdstrike the energy equation. PySPH counts its 3-layer particle wall in its particles; birdstrike's wall is a mesh.
-The ratios are therefore given per step of the same bird (steps/s) and in each code's own
-particle-steps/s.
+correction, birdstrike the energy equation. PySPH counts its 3-layer particle wall in its
+particles; birdstrike's wall is a mesh. The ratios are therefore given per step of the same bird
+(steps/s) and in each code's own particle-steps/s.
 
 With ``--pysph`` each round measures birdstrike before and after PySPH and takes the mean of the
 two, so that a steady drift of the machine's speed cancels in the ratios.

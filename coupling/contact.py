@@ -249,6 +249,7 @@ class ContactSurface:
         self.depth = 2.0 * d0 if depth is None else float(depth)
         self.skin = d0 if skin is None else float(skin)
         self.update(nodes, regrid=True)
+        self._at_rest = np.zeros_like(self.nodes)    # node velocities of a surface at rest
 
     def _grid(self):
         self._built_at = self.nodes.copy()
@@ -275,8 +276,6 @@ class ContactSurface:
         stiffnesses ``stiffness`` (n,) [N/m] and damping ratio ``zeta``; ``node_v`` the surface node
         velocities (default at rest)."""
         if node_v is None:
-            if getattr(self, "_at_rest", None) is None or self._at_rest.shape != self.nodes.shape:
-                self._at_rest = np.zeros_like(self.nodes)
             node_v = self._at_rest
         n = len(px)
         force = np.empty((n, 3))

@@ -294,9 +294,9 @@ def interact(rec, pos, lists, count, inner, h, kid, alpha, beta, delta_hc0, eps_
     (``neighbours.half_lists``, built with a reach above 2h), of which the first ``inner[i]``,
     built within 2h - skin, are taken without a distance test (beyond 2h the kernel adds
     nothing). ``delta_hc0`` (delta h c0 of the diffusion) and ``eps_as`` (the artificial stress
-    epsilon) may be None: the term is then compiled out. For a bird with strength ``rec`` is (n, REC_WIDTH), ``out``
-    (n, OUT_WIDTH) and ``bufs`` (n_workers, n, BUF_WIDTH), one accumulation buffer per parallel
-    worker; without strength they have FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
+    epsilon) may be None: the term is then compiled out. For a bird with strength ``rec`` is
+    (n, REC_WIDTH), ``out`` (n, OUT_WIDTH) and ``bufs`` (n_workers, n, BUF_WIDTH), one
+    accumulation buffer per parallel worker; without strength they have FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
     columns (halving the memory each pass touches). ``scratch`` (n_workers, SCRATCH_ROWS
     BATCH) is the workers' batch space. The particles are cut into 16 blocks per worker, dealt
     out round-robin, so that workers share the dense and the sparse parts of the bird alike.

@@ -56,11 +56,11 @@ def spread(x, x_ref):
 
 
 @njit(cache=True)
-def boxes(cc, nx, ny, nz, x_ref, edge, h, rc):
-    """Boxes of 2 x 2 x 2 cells (edges ``edge``) from the cell coordinates ``cc`` (n, 3) of a
-    build: (start offsets (n_box + 1), members (n) grouped by box, their build positions (n, 3)
-    in that order, and for each box the occupied boxes up to ``REACH`` apart that come after it
-    (itself included) as offsets (n_box + 1) into their indices and the threshold
+def boxes(cc, nx, ny, nz, x_ref, h, rc):
+    """Boxes of 2 x 2 x 2 cells (cells rc/2 wide, so boxes rc wide) from the cell coordinates
+    ``cc`` (n, 3) of a build: (start offsets (n_box + 1), members (n) grouped by box, their build
+    positions (n, 3) in that order, and for each box the occupied boxes up to ``REACH`` apart that
+    come after it (itself included) as offsets (n_box + 1) into their indices and the threshold
     max(rc, gap) - 2h of each pair)."""
     bx, by, bz = (nx + 1) // 2, (ny + 1) // 2, (nz + 1) // 2
     nbox = bx * by * bz
@@ -73,50 +73,50 @@ def boxes(cc, nx, ny, nz, x_ref, edge, h, rc):
     for k in range(n):
         for d in range(3):
             ref[k, d] = x_ref[members[k], d]
+    occupied = 0
+    for a in range(nbox):
+        occupied += start[a + 1] > start[a]
+    w = 2 * REACH + 1
+    most = occupied * w * w * (REACH + 1)       # occupied boxes times the offsets of a half shell
+    near = np.empty(most, np.int64)
+    thr = np.empty(most)
     near_start = np.zeros(nbox + 1, np.int64)
-    for sweep in range(2):                  # count, then fill
-        if sweep == 1:
-            for a in range(nbox):
-                near_start[a + 1] += near_start[a]
-            near = np.empty(near_start[-1], np.int64)
-            thr = np.empty(near_start[-1])
-            fill = near_start[:-1].copy()
-        for a in range(nbox):
-            if start[a] == start[a + 1]:
-                continue
-            ax, ay, az = a % bx, (a // bx) % by, a // (bx * by)
-            for oz in range(0, min(REACH + 1, bz - az)):
-                for oy in range(max(-REACH, -ay), min(REACH + 1, by - ay)):
-                    for ox in range(max(-REACH, -ax), min(REACH + 1, bx - ax)):
-                        b = a + ox + bx * (oy + by * oz)
-                        if (oz == 0 and (oy < 0 or (oy == 0 and ox < 0))) or start[b] == start[b + 1]:
-                            continue        # each pair of boxes once, occupied ones only
-                        if sweep == 0:
-                            near_start[a + 1] += 1
-                        else:
-                            g2 = max(abs(ox) - 1, 0) ** 2 + max(abs(oy) - 1, 0) ** 2 + max(abs(oz) - 1, 0) ** 2
-                            near[fill[a]] = b
-                            thr[fill[a]] = max(rc, edge * math.sqrt(g2)) - 2.0 * h
-                            fill[a] += 1
-    return start, members, ref, near_start, near, thr
+    q = 0
+    for a in range(nbox):
+        near_start[a] = q
+        if start[a] == start[a + 1]:
+            continue
+        ax, ay, az = a % bx, (a // bx) % by, a // (bx * by)
+        for oz in range(0, min(REACH + 1, bz - az)):
+            for oy in range(max(-REACH, -ay), min(REACH + 1, by - ay)):
+                for ox in range(max(-REACH, -ax), min(REACH + 1, bx - ax)):
+                    b = a + ox + bx * (oy + by * oz)
+                    if (oz == 0 and (oy < 0 or (oy == 0 and ox < 0))) or start[b] == start[b + 1]:
+                        continue            # each pair of boxes once, occupied ones only
+                    g2 = max(abs(ox) - 1, 0) ** 2 + max(abs(oy) - 1, 0) ** 2 + max(abs(oz) - 1, 0) ** 2
+                    near[q] = b
+                    thr[q] = max(rc, rc * math.sqrt(g2)) - 2.0 * h
+                    q += 1
+    near_start[nbox] = q
+    return start, members, ref, near_start, near[:q].copy(), thr[:q].copy()
 
 
 @njit(cache=True, inline="always")
-def _box_statistics(b, x, start, members, ref, cur, dev, mu, rad):
-    """Box b's positions into ``cur`` (box order), the mean ``mu[b, :3]`` of its displacements,
-    each member's deviation ``dev`` from it and their largest, ``rad[b]``, and the box's current
-    bounding box, ``mu[b, 3:9]`` (lower corner, upper corner)."""
+def _box_statistics(b, x, start, members, ref, cur, dev, mu, rad, bbox):
+    """Box b's positions into ``cur`` (box order), the mean ``mu[b]`` of its displacements, each
+    member's deviation ``dev`` from it and their largest, ``rad[b]``, and the box's current
+    bounding box, ``bbox[b]`` (lower corner, upper corner)."""
     s0, s1 = start[b], start[b + 1]
     m0 = m1 = m2 = 0.0
     for d in range(3):
-        mu[b, 3 + d] = np.inf
-        mu[b, 6 + d] = -np.inf
+        bbox[b, d] = np.inf
+        bbox[b, 3 + d] = -np.inf
     for k in range(s0, s1):
         i = members[k]
         cur[k, 0], cur[k, 1], cur[k, 2] = x[i, 0], x[i, 1], x[i, 2]
         for d in range(3):
-            mu[b, 3 + d] = min(mu[b, 3 + d], cur[k, d])
-            mu[b, 6 + d] = max(mu[b, 6 + d], cur[k, d])
+            bbox[b, d] = min(bbox[b, d], cur[k, d])
+            bbox[b, 3 + d] = max(bbox[b, 3 + d], cur[k, d])
         m0 += cur[k, 0] - ref[k, 0]
         m1 += cur[k, 1] - ref[k, 1]
         m2 += cur[k, 2] - ref[k, 2]
@@ -134,7 +134,7 @@ def _box_statistics(b, x, start, members, ref, cur, dev, mu, rad):
 
 
 @njit(cache=True, inline="always")
-def _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2):
+def _closed_pairs(a, b, need, start, ref, cur, dev, rad, bbox, s2, rc2):
     """How many pairs of a particle of box a and one of box b (each pair once when a == b) whose
     deviations exceed ``need`` together are now within 2h (s2 = 4 h^2) and were built at or
     beyond rc (rc2 = rc^2)."""
@@ -143,9 +143,9 @@ def _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2):
     for ka in range(start[a], start[a + 1]):
         di = dev[ka]
         xi, yi, zi = cur[ka, 0], cur[ka, 1], cur[ka, 2]
-        g0 = max(mu[b, 3] - xi, xi - mu[b, 6], 0.0)   # from i to b's bounding box
-        g1 = max(mu[b, 4] - yi, yi - mu[b, 7], 0.0)
-        g2 = max(mu[b, 5] - zi, zi - mu[b, 8], 0.0)
+        g0 = max(bbox[b, 0] - xi, xi - bbox[b, 3], 0.0)   # from i to b's bounding box
+        g1 = max(bbox[b, 1] - yi, yi - bbox[b, 4], 0.0)
+        g2 = max(bbox[b, 2] - zi, zi - bbox[b, 5], 0.0)
         if di + rad[b] <= need or g0 * g0 + g1 * g1 + g2 * g2 >= s2:
             continue
         ri0, ri1, ri2 = ref[ka, 0], ref[ka, 1], ref[ka, 2]
@@ -162,13 +162,14 @@ def _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def unlisted_pair_within(x, start, members, ref, near_start, near, thr, h, rc, cur, dev, mu, rad):
+def unlisted_pair_within(x, start, members, ref, near_start, near, thr, h, rc, cur, dev, mu, rad, bbox):
     """True if a pair built at or beyond ``rc`` is now closer than 2h (tests 2 and 3 above, for
     the box pairs of ``boxes``; the caller has checked the global bound for the rest). ``cur``
-    (n, 3), ``dev`` (n), ``mu`` (n_box, 9) and ``rad`` (n_box) are work space."""
+    (n, 3), ``dev`` (n), ``mu`` (n_box, 3), ``rad`` (n_box) and ``bbox`` (n_box, 6) are work
+    space."""
     nbox = start.shape[0] - 1
     for b in prange(nbox):
-        _box_statistics(b, x, start, members, ref, cur, dev, mu, rad)
+        _box_statistics(b, x, start, members, ref, cur, dev, mu, rad, bbox)
     s2 = 4.0 * h * h
     rc2 = rc * rc
     hits = np.zeros(DEAL, np.int64)
@@ -182,11 +183,11 @@ def unlisted_pair_within(x, start, members, ref, near_start, near, thr, h, rc, c
                 m2 = (mu[a, 0] - mu[b, 0]) ** 2 + (mu[a, 1] - mu[b, 1]) ** 2 + (mu[a, 2] - mu[b, 2]) ** 2
                 if slack >= 0.0 and m2 <= slack * slack:
                     continue                # (2) the local bound holds
-                g0 = max(mu[b, 3] - mu[a, 6], mu[a, 3] - mu[b, 6], 0.0)
-                g1 = max(mu[b, 4] - mu[a, 7], mu[a, 4] - mu[b, 7], 0.0)
-                g2 = max(mu[b, 5] - mu[a, 8], mu[a, 5] - mu[b, 8], 0.0)
+                g0 = max(bbox[b, 0] - bbox[a, 3], bbox[a, 0] - bbox[b, 3], 0.0)
+                g1 = max(bbox[b, 1] - bbox[a, 4], bbox[a, 1] - bbox[b, 4], 0.0)
+                g2 = max(bbox[b, 2] - bbox[a, 5], bbox[a, 2] - bbox[b, 5], 0.0)
                 if g0 * g0 + g1 * g1 + g2 * g2 >= s2:
                     continue                # the boxes are now 2h apart
                 need = slack + rad[a] + rad[b] - math.sqrt(m2)
-                hits[t] += _closed_pairs(a, b, need, start, ref, cur, dev, mu, rad, s2, rc2)
+                hits[t] += _closed_pairs(a, b, need, start, ref, cur, dev, rad, bbox, s2, rc2)
     return hits.sum() > 0

@@ -209,8 +209,8 @@ class SPHSolver:
             return False
         if self._boxes is None or 2.0 * s >= REACH * self.rc - 2.0 * self.h:
             return True
-        boxes_, mu, rad = self._boxes
-        return unlisted_pair_within(st.x, *boxes_, self.h, self.rc, self._cur, self._dev, mu, rad)
+        boxes_, mu, rad, bbox = self._boxes
+        return unlisted_pair_within(st.x, *boxes_, self.h, self.rc, self._cur, self._dev, mu, rad, bbox)
 
     def _rebuild(self):
         """Sort the particles by cell and build the half lists of reach 2h + skin."""
@@ -229,9 +229,9 @@ class SPHSolver:
         self._x_ref[:] = st.x
         self._boxes = None
         if dense:       # boxes of 2 x 2 x 2 cells (rc wide) for the renewal test
-            boxes_ = boxes(cc, nx, ny, nz, st.x, self.rc, self.h, self.rc)
+            boxes_ = boxes(cc, nx, ny, nz, st.x, self.h, self.rc)
             nbox = len(boxes_[0]) - 1
-            self._boxes = (boxes_, np.empty((nbox, 9)), np.empty(nbox))
+            self._boxes = (boxes_, np.empty((nbox, 3)), np.empty(nbox), np.empty((nbox, 6)))
         self.rebuilds += 1
         return perm
 
