@@ -17,8 +17,9 @@ from __future__ import annotations
 import argparse
 import tempfile
 
+from coupling.build import build_target
 from coupling.config import load_case
-from coupling.run import build_target, run_case
+from coupling.run import run_case
 
 CASE = "pernas2020_tube_120ms"
 PUBLISHED_MESH = {"n_circ": 32, "axial_size": 0.03, "n_wall": 1, "plate_layers": 8, "plate_radial": 27}

@@ -30,10 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
+from coupling.build import build_bird
 from coupling.config import apply_sets, case_from_dict, load_raw
 from coupling.contact import ContactSurface
 from coupling.rigid_wall import RigidWall
-from coupling.run import build_bird
 
 
 def main():

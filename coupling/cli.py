@@ -15,6 +15,7 @@ from projectile.solver import Divergence
 
 from . import structure_cli
 from .config import builtin_cases, load_case
+from .run import Interrupted, run_case
 
 
 def _cases(args):
@@ -26,7 +27,6 @@ def _cases(args):
 
 
 def _run(args):
-    from .run import run_case
     cfg, raw = load_case(args.case, args.set)
     out = Path(args.out)
     print(f"{cfg.name}: {cfg.description}", flush=True)
@@ -68,6 +68,9 @@ def main(argv=None):
     except Divergence as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    except Interrupted as exc:
+        print(f"interrupted: {exc}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -28,13 +28,20 @@ class StructureTarget:
     moves = True
 
     def __init__(self, structure, face="impact_face", gauges=None, probes=None, reactions=None,
-                 gauge_forces=None, erosion=None, bolts=()):
+                 gauge_forces=None, erosion=None, bolts=(), springback=None):
         self.structure = s = structure
         try:
             quads = s.surface(face)
         except ValueError as exc:
             raise ValueError(f"target.impact_face = {face!r}: {exc}") from None
         self.face, self.erosion = face, erosion
+        self.first_erosion_s = None
+        self._springback = springback
+        if springback is not None:
+            try:
+                s.surface(springback[0])
+            except ValueError as exc:
+                raise ValueError(f"target.springback_face = {springback[0]!r}: {exc}") from None
         # with erosion the contact may reach any node (faces a hole uncovers), so index them all
         self.global_nodes = np.arange(s.n_nodes) if erosion is not None else np.unique(quads)
         tris, self.parent = triangulate(np.searchsorted(self.global_nodes, quads))
@@ -80,12 +87,15 @@ class StructureTarget:
             out += hit
         return out
 
-    def refresh_surface(self):
+    def refresh_surface(self, t):
         """After an erosion: the impact face without the eroded elements' faces, plus the faces
-        of live elements the holes uncovered. Returns True when the surface changed."""
+        of live elements the holes uncovered. Returns True when the surface changed; the first
+        change is the first erosion's time ``t`` [s] in ``figures``."""
         if self.erosion is None or self.erosion.version == self.version:
             return False
         self.version = self.erosion.version
+        if self.first_erosion_s is None:
+            self.first_erosion_s = t
         quads = self.erosion.surface(self.face, include_exposed=True)
         self.tris, self.parent = triangulate(quads) if len(quads) else (np.empty((0, 3), np.int64), [])
         return True
@@ -139,11 +149,14 @@ class StructureTarget:
         d = np.asarray(spec["direction"], float)
         return X[inside], s.u[nodes[inside]] @ (d / np.linalg.norm(d))
 
-    def springback(self, face, direction, relax_beta=1000.0):
-        """The relaxation phase after the impact (``structure.springback``, kinetic damping). A
-        mass-scaled plate relaxes from rest with its through-thickness mass scaled by
-        ``relax_beta`` (the static state it converges to does not depend on the mass, the step
-        it allows does); the kinetic energy it had is booked as removed by the damping."""
+    def relax(self, relax_beta=1000.0):
+        """The relaxation phase after the impact (``structure.springback``, kinetic damping) when
+        the target has a springback face: (summary figures, residual deflection lines), else
+        ({}, None). A mass-scaled plate relaxes from rest with its through-thickness mass scaled
+        by ``relax_beta`` (the static state it converges to does not depend on the mass, the
+        step it allows does); the kinetic energy it had is booked as removed by the damping."""
+        if self._springback is None:
+            return {}, None
         from structure.springback import springback
         s = self.structure
         if s.mass_scaling is not None and relax_beta > s.mass_scaling.beta:
@@ -152,7 +165,20 @@ class StructureTarget:
             s.add_energy_loss(lambda: ke)
             s.mass_scaling.beta = float(relax_beta)
             s.invalidate_stable_dt()
-        return springback(s, face, direction)
+        sb = springback(s, *self._springback)
+        i = int(np.argmax(np.abs(sb.w)))
+        return dict(residual_deflection_max_m=float(sb.w[i]), residual_deflection_point_m=sb.point.tolist(),
+                    springback_steps=sb.relax.steps, springback_converged=sb.relax.converged,
+                    springback_time_s=sb.relax.time), sb.lines
+
+    def figures(self):
+        """Erosion figures (when the target erodes): punctured, the first erosion's time [s],
+        the number and mass [kg] of the eroded elements."""
+        e = self.erosion
+        if e is None:
+            return {}
+        return dict(punctured=bool(e.eroded), first_erosion_s=self.first_erosion_s,
+                    eroded_elements=len(e.eroded), eroded_mass_kg=float(e.eroded_mass))
 
     def vtk(self):
         """(points, cells, point data) of the structure's mesh for ParaView: the hexahedra's corner

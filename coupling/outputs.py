@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 from pathlib import Path
 
 import meshio
@@ -65,6 +66,8 @@ def particle_fields(state):
 
 
 def write_json(path: Path, data: dict):
+    """``data`` as JSON (non-finite floats as null), written atomically: a temporary file renamed
+    over ``path``, so a reader never sees half a file."""
     def clean(v):
         if isinstance(v, dict):
             return {k: clean(x) for k, x in v.items()}
@@ -75,7 +78,9 @@ def write_json(path: Path, data: dict):
         if isinstance(v, float) and not np.isfinite(v):
             return None
         return v
-    path.write_text(json.dumps(clean(data), indent=2) + "\n")
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(clean(data), indent=2) + "\n")
+    os.replace(tmp, path)
 
 
 def write_field(path: Path, t, X, w):

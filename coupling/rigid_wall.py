@@ -72,6 +72,21 @@ class RigidWall:
     def check(self, t):
         """A rigid wall cannot diverge."""
 
+    def refresh_surface(self, t):
+        """The wall's surface never changes."""
+        return False
+
+    def field(self, spec):
+        raise ValueError("target.fields: a rigid wall has no displacement field (expected kind = 'structure')")
+
+    def relax(self):
+        """A rigid wall has no relaxation phase."""
+        return {}, None
+
+    def figures(self):
+        """No figures beyond the load cells' history."""
+        return {}
+
     def readings(self, res, particles, h):
         """Sensor columns from a contact result and the particle state."""
         f = res.node_force.sum(axis=0)

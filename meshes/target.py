@@ -70,14 +70,6 @@ class TargetMesh:
             raise self._missing(name, "point (gauge)")
         return self.gauges[name]
 
-    def node_set(self, name: str) -> np.ndarray:
-        """Vertex indices of a surface or volume group (sorted, unique)."""
-        if name in self.surfaces:
-            return np.unique(self.surfaces[name])
-        if name in self.regions:
-            return np.unique(self.hexes[self.regions[name]])
-        raise self._missing(name, "surface or volume")
-
     def element_region(self) -> np.ndarray:
         """Region index (into ``list(self.regions)``) of every element."""
         out = np.full(self.n_elements, -1, dtype=np.int64)
@@ -115,56 +107,6 @@ def _reorient(points: np.ndarray, hexes: np.ndarray) -> np.ndarray:
     hexes = hexes.copy()
     hexes[neg] = hexes[neg][:, [4, 5, 6, 7, 0, 1, 2, 3]]
     return hexes
-
-
-def from_meshio(m: meshio.Mesh, name: str = "mesh", fix_orientation: bool = False) -> TargetMesh:
-    """Build a TargetMesh from a meshio mesh carrying Gmsh physical groups."""
-    if "gmsh:physical" not in m.cell_data:
-        raise ValueError(f"mesh '{name}': no Gmsh physical groups (cell data 'gmsh:physical'),"
-                         " expected hexahedra in named volume groups")
-    tag2name = {}
-    for gname, (tag, dim) in ((k, v[:2]) for k, v in m.field_data.items()):
-        tag2name[(int(dim), int(tag))] = gname
-    dims = {"hexahedron": 3, "quad": 2, "vertex": 0}
-    blocks = {3: [], 2: [], 0: []}
-    for block, phys in zip(m.cells, m.cell_data["gmsh:physical"]):
-        if block.type not in dims:
-            if block.type in ("line", "line3"):
-                continue
-            raise ValueError(f"mesh '{name}': cell type '{block.type}' unsupported, expected "
-                             "linear hexahedra ('hexahedron'), quads and points")
-        d = dims[block.type]
-        for tag in np.unique(phys):
-            gname = tag2name.get((d, int(tag)), f"group_{d}_{int(tag)}")
-            blocks[d].append((gname, block.data[phys == tag]))
-    if not blocks[3]:
-        raise ValueError(f"mesh '{name}': no hexahedra in a volume physical group, expected "
-                         "a 3-D hexahedral mesh")
-    # keep only nodes used by hexahedra
-    allhex = np.concatenate([b for _, b in blocks[3]]).astype(np.int64)
-    used = np.unique(allhex)
-    remap = np.full(len(m.points), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    pts = np.ascontiguousarray(m.points[used, :3], dtype=np.float64)
-    hexes, regions, start = [], {}, 0
-    for gname, b in blocks[3]:
-        hexes.append(remap[b])
-        regions.setdefault(gname, []).append(np.arange(start, start + len(b)))
-        start += len(b)
-    hexes = np.concatenate(hexes)
-    regions = {k: np.concatenate(v) for k, v in regions.items()}
-    if fix_orientation:
-        hexes = _reorient(pts, hexes)
-    surfaces = {}
-    for gname, b in blocks[2]:
-        q = remap[b.astype(np.int64)]
-        if (q < 0).any():
-            raise ValueError(f"mesh group '{gname}': surface faces use nodes of no hexahedron,"
-                             " expected faces of the volume mesh")
-        surfaces[gname] = np.concatenate([surfaces[gname], q]) if gname in surfaces else q
-    gauges = {gname: np.asarray(m.points[b[0, 0], :3], dtype=np.float64)
-              for gname, b in blocks[0]}
-    return TargetMesh(name, pts, hexes, regions, surfaces, gauges)
 
 
 def from_gmsh_model(gmsh, name: str, fix_orientation: bool = False) -> TargetMesh:

@@ -4,7 +4,7 @@ SI units everywhere (m, kg, s, Pa, N, J). Operators (lumped mass, linear-elastic
 ties, springs) are assembled once with scikit-fem; stepping is plain arrays (``explicit.py``).
 Knows nothing of the projectile (SPH) side.
 """
-from .boundary import Bolt, Fixed, Rayleigh, Spring, Tie
+from .boundary import Fixed, Rayleigh, Spring, Tie
 from .explicit import ForceContributor, Structure
 from .linear_elastic import MATERIALS, ElasticMaterial, get_material
 from .modal import (PERNAS2020_MEASURED_HZ, Classifier, eigenmodes, format_table,
@@ -12,6 +12,6 @@ from .modal import (PERNAS2020_MEASURED_HZ, Classifier, eigenmodes, format_table
 from .targets import default_structure
 
 __all__ = ["Structure", "ForceContributor", "ElasticMaterial", "MATERIALS", "get_material",
-           "Fixed", "Tie", "Spring", "Bolt", "Rayleigh", "eigenmodes", "modal_analysis",
+           "Fixed", "Tie", "Spring", "Rayleigh", "eigenmodes", "modal_analysis",
            "Classifier", "longitudinal_table", "format_table", "PERNAS2020_MEASURED_HZ",
            "default_structure"]

@@ -75,8 +75,6 @@ class Spring:
             raise ValueError(f"spring.normal = {self.normal}: expected a non-zero vector")
 
 
-Bolt = Spring
-
 
 @dataclass(frozen=True)
 class Rayleigh:

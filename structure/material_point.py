@@ -97,12 +97,6 @@ def check_value(owner: str, name: str, value, unit: str, expected: str, ok) -> f
 
 
 # ----------------------------------------------------------------------------- Voigt helpers
-def to_voigt(T: np.ndarray) -> np.ndarray:
-    """Symmetric 3x3 tensor(s) (..., 3, 3) -> Voigt (..., 6), order xx, yy, zz, yz, xz, xy."""
-    T = np.asarray(T, dtype=np.float64)
-    return np.stack([T[..., i, j] for i, j in VOIGT], axis=-1)
-
-
 def from_voigt(v: np.ndarray) -> np.ndarray:
     """Voigt (..., 6) -> symmetric 3x3 tensor(s) (..., 3, 3)."""
     v = np.asarray(v, dtype=np.float64)
@@ -223,11 +217,6 @@ def polar_decomposition(F):
 
 
 # ----------------------------------------------------------------------------- drivers (tests)
-def initial_state(model, n: int = 1):
-    """Zero stress (n, 6) and zero history (n, n_history) for a virgin material."""
-    return np.zeros((n, 6)), np.zeros((n, model.n_history))
-
-
 def drive(update, params, F, t, n_history, sigma0=None, hist0=None):
     """Run ``update`` at one point over a prescribed history F (m,3,3) at times t (m,).
 

@@ -77,10 +77,6 @@ class GroupsAndReadouts:
         nodes, N, _ = self.disc.interpolation(self._point(point))
         return N @ self.u[nodes]
 
-    def velocity_at(self, point) -> np.ndarray:
-        nodes, N, _ = self.disc.interpolation(self._point(point))
-        return N @ self.v[nodes]
-
     def strain_operator(self, point, direction):
         """(nodes, weights (nne, 3)) with strain = sum(weights * u[nodes]) along ``direction``
         at ``point``: eps_dd = d . sym(grad u) d. Precompute for gauges read every step."""

@@ -1,0 +1,152 @@
+"""From a case to the two sides of the impact: the target (``build_target``) and the bird placed
+on its trajectory just off the target (``build_bird``), in the frame of the impact angle and the
+aim point. SI units."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from projectile.particles import generate
+from projectile.solver import SPHSolver
+from projectile.state import ParticleState
+
+from .config import CaseConfig
+from .contact import ContactSurface
+from .fe_target import StructureTarget
+from .rigid_wall import RigidWall
+from .target import Target
+
+
+def build_target(cfg: CaseConfig) -> Target:
+    """The case's target: a rigid wall, or the FE structure of its mesh with materials, supports,
+    bolts, ties, damping, mass scaling, erosion and sensors."""
+    t = cfg.target
+    if t.kind == "rigid_wall":
+        return RigidWall(t.size, t.segment, t.sensor_radius)
+    import meshes
+    from structure import large_deformation
+    from structure.boundary import Fixed, Rayleigh, Spring
+    from structure.erosion import Erosion
+    from structure.polycarbonate import PlasticKinematic
+    from structure.targets import JOINT_STIFFNESS_RIGID, default_materials, default_ties
+
+    from .materials import material
+
+    mesh = meshes.load(t.mesh, **t.mesh_params)
+    chosen = {r: material(r, spec) for r, spec in t.materials.items()}
+    linear = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)})
+    mats = linear | {r: m for r, m in chosen.items() if not isinstance(m, str)}
+    fixed = [Fixed(f) if isinstance(f, str) else Fixed(f["group"], f.get("components", "xyz")) for f in t.fixed]
+    bolts = sorted((g for g in mesh.surfaces if g.startswith("bolt_") and g[5:].isdigit()),
+                   key=lambda g: int(g[5:])) if t.bolts else []
+    if t.bolts and not bolts:
+        raise ValueError(f"target.bolts: mesh '{t.mesh}' has no bolt_<i> groups, expected a mesh with bolt patches")
+    springs = [Spring(g, t.bolts["k_normal"], t.bolts["k_shear"]) for g in bolts]
+    s, nonlinear = large_deformation.build(mesh, mats, fixed=fixed, springs=springs,
+                                           ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
+                                           damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta))
+    if t.mass_scaling > 0:
+        s.scale_mass(t.mass_scaling, t.mass_scaling_axis, radial=t.mass_scaling_columns == "radial",
+                     region=t.mass_scaling_region or None)
+    failing = [r for r, c in nonlinear.items() if isinstance(c.material, PlasticKinematic)]
+    if len(failing) > 1:
+        raise ValueError(f"target.materials: erosion in one region at a time, got {failing}")
+    erosion = Erosion(s, nonlinear[failing[0]], attach=True) if failing else None
+    return StructureTarget(s, t.impact_face,
+                           gauges={k: (v["at"], v["direction"]) for k, v in t.strain_gauges.items()},
+                           probes={k: (v["at"], v["direction"]) for k, v in t.probes.items()},
+                           reactions={k: (v["group"], v["direction"]) for k, v in t.reactions.items()},
+                           gauge_forces={k: (v["gauge"], v["factor"]) for k, v in t.gauge_forces.items()},
+                           erosion=erosion, bolts=bolts,
+                           springback=((t.springback_face, t.springback_direction) if t.springback_face else None))
+
+
+def frame(target, angle_deg):
+    """Flight direction d for an impact at ``angle_deg`` to the target plane (90: along -normal)
+    and the rotation taking the bird's local frame (flying -z) onto it."""
+    a = math.radians(angle_deg)
+    n, t1 = target.normal, target.tangent
+    d = -math.sin(a) * n + math.cos(a) * t1
+    b3 = -d
+    b1 = np.cross(np.cross(n, t1), b3)
+    b1 /= np.linalg.norm(b1)
+    return d, np.column_stack([b1, np.cross(b3, b1), b3])
+
+
+def aim_point(target, aim):
+    """The point the bird is aimed at [m]: the target's impact point moved by ``aim`` = (a, b) in
+    its plane; a one-line error when it is off the impact face (the bird would miss)."""
+    n, t1 = target.normal, target.tangent
+    p = target.centre + aim[0] * t1 + aim[1] * np.cross(n, t1)
+    if aim[0] or aim[1]:
+        tri = target.nodes[target.tris]                      # (n, 3, 3)
+        e1, e2, r = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p - tri[:, 0]
+        # barycentric coordinates of p projected along n onto each triangle
+        d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+        rr = r - np.outer(r @ n, n)
+        d20, d21 = (rr * e1).sum(1), (rr * e2).sum(1)
+        den = d00 * d11 - d01 * d01
+        v, w = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+        if not np.any((v >= -1e-9) & (w >= -1e-9) & (v + w <= 1 + 1e-9)):
+            raise ValueError(f"projectile.aim = {list(aim)} m: the trajectory misses the target's impact "
+                             "face, expected an aim point on it (offsets from its impact point)")
+    return p
+
+
+def place_bird(points, target, angle_deg, clearance, aim=(0.0, 0.0)):
+    """Rotate local bird points (nose at the origin, flying -z) onto the trajectory through the
+    aim point, and move them back along it until the nearest particle is ``clearance`` off the
+    target plane."""
+    d, rot = frame(target, angle_deg)
+    p = aim_point(target, aim)
+    x = points @ rot.T + p
+    gap = (x - p) @ target.normal
+    return x - (clearance - gap.min()) / math.sin(math.radians(angle_deg)) * d
+
+
+def build_bird(cfg: CaseConfig, target: Target):
+    """The bird's SPH solver placed on its trajectory, the particle generator's figures and the
+    contact thickness d0 [m]."""
+    p = cfg.projectile
+    pts, info = generate(p.geometry)
+    dx = info["spacing_m"]
+    d0 = cfg.contact.thickness * dx
+    clearance = p.standoff if p.standoff > 0 else d0 + 0.25 * dx
+    if clearance <= d0:
+        raise ValueError(f"projectile.standoff = {p.standoff} m: particles would start inside the target "
+                         f"(expected more than the contact thickness {d0:.4g} m)")
+    x = place_bird(pts, target, p.angle_deg, clearance, p.aim)
+    n = len(x)
+    v = np.tile(p.velocity * frame(target, p.angle_deg)[0], (n, 1))
+    state = ParticleState(x=x, v=v, m=np.full(n, info["particle_mass_kg"]),
+                          rho=np.full(n, p.geometry.density))
+    lost = 50.0 * max(info["length_m"], target.size) + p.velocity * cfg.time.end * 4
+    solver = SPHSolver(state, p.eos, p.strength, p.numerics, dx, lost_radius=lost)
+    solver.rear = pts[:, 2] > pts[:, 2].max() - 0.5 * dx  # the back-end layer, by particle id
+    return solver, info, d0
+
+
+def bird_readings(solver, target, direction):
+    """The bird's kinematics [Pernas2020]: the velocity of its back end along the flight direction
+    and the diameter of the sheet it spreads into along the target (particles within 2h of the
+    face plane, on its front side)."""
+    st = solver.state
+    rear = solver.rear[st.ids]
+    rel = st.x - target.centre
+    gap = rel @ target.normal
+    on_face = (gap < 2.0 * solver.h) & (gap > -solver.h)
+    radial = np.linalg.norm(rel[on_face] - np.outer(gap[on_face], target.normal), axis=1)
+    return dict(back_end_velocity_m_s=float((st.v[rear] @ direction).mean()),
+                spread_diameter_m=2.0 * float(radial.max()) if on_face.any() else 0.0)
+
+
+def warm_contact():
+    """Compile (or load from cache) the contact kernels; returns the seconds spent."""
+    t0 = time.perf_counter()
+    nodes = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    px = np.array([[0.2, 0.2, 0.01]])
+    ContactSurface(nodes, np.array([[0, 1, 2]]), 0.05).penalty(px, np.zeros_like(px), np.ones(1),
+                                                               np.ones(1), 0.1)
+    return time.perf_counter() - t0
