@@ -11,6 +11,7 @@ import copy
 import dataclasses
 import hashlib
 import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -188,12 +189,32 @@ class TimeConfig:
 
 
 @dataclass(frozen=True)
+class ReportConfig:
+    """The report's renderings (``birdstrike report``): a fixed camera per case, ``camera_position``
+    and ``camera_focal_point`` [m] and ``camera_up`` (empty: a view along the target's diagonal
+    chosen from the bounds), and the number of ``frames`` (instants from first contact to the end)."""
+    camera_position: list = field(default_factory=list)
+    camera_focal_point: list = field(default_factory=list)
+    camera_up: list = field(default_factory=list)
+    frames: int = 8
+
+    def __post_init__(self):
+        for name in ("camera_position", "camera_focal_point", "camera_up"):
+            v = getattr(self, name)
+            ok = v == [] or (len(v) == 3 and all(isinstance(a, (int, float)) and not isinstance(a, bool)
+                                                 and math.isfinite(a) for a in v))
+            _check(f"report.{name}", ok, v, "m" if name != "camera_up" else "", "[x, y, z] (or [] for automatic)")
+        _check("report.frames", 6 <= self.frames <= 100, self.frames, "", "a number of frames in [6, 100]")
+
+
+@dataclass(frozen=True)
 class CaseConfig:
     name: str
     projectile: ProjectileConfig
     target: TargetConfig = field(default_factory=TargetConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
     time: TimeConfig = field(default_factory=TimeConfig)
+    report: ReportConfig = field(default_factory=ReportConfig)
     study: str = ""
     description: str = ""
 
@@ -246,7 +267,7 @@ def _strength(data: dict):
 
 def case_from_dict(raw: dict) -> CaseConfig:
     raw = copy.deepcopy(raw)
-    top = {"case", "projectile", "target", "contact", "time"}
+    top = {"case", "projectile", "target", "contact", "time", "report"}
     for k in raw:
         if k not in top:
             raise ValueError(f"{k}: unknown section (expected one of {sorted(top)})")
@@ -273,7 +294,8 @@ def case_from_dict(raw: dict) -> CaseConfig:
                       description=case.get("description", ""), projectile=proj,
                       target=_build(TargetConfig, raw.get("target", {}), "target"),
                       contact=_build(ContactConfig, raw.get("contact", {}), "contact"),
-                      time=_build(TimeConfig, raw.get("time", {}), "time"))
+                      time=_build(TimeConfig, raw.get("time", {}), "time"),
+                      report=_build(ReportConfig, raw.get("report", {}), "report"))
 
 
 def builtin_cases():

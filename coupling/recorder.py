@@ -10,8 +10,10 @@ balance
 (E_contact the work the contact forces did on both sides: stored in the penalty springs and
 dissipated by the contact damper; W_target as the target's step accounts it), the total momentum
 of bird and target (conserved for a free-free target), the bird's kinematics [Pernas2020] and the
-target's sensors. Field snapshots (``target.fields``) and VTU frames (``time.vtk_interval``) keep
-their own schedules; a diverged run's last state is written beside the history.
+target's sensors. Field snapshots (``target.fields``) and VTU frames (``time.vtk_interval``, in
+``vtk/``) keep their own schedules; a run without VTU output that is to be reported keeps
+2 x ``report.frames`` frames in ``snapshots/`` instead. A run stopped early writes its last state
+beside the history.
 """
 from __future__ import annotations
 
@@ -62,11 +64,15 @@ class Recorder:
     """Writes the outputs of a run under ``out`` as it goes: ``history.csv``, ``fields/`` and
     ``vtk/``; keeps the peaks and the worst energy error."""
 
-    def __init__(self, out: Path, cfg: CaseConfig, solver, target: Target):
+    def __init__(self, out: Path, cfg: CaseConfig, solver, target: Target, snapshots: bool = False):
         self.out, self.cfg, self.solver, self.target = Path(out), cfg, solver, target
         self.history = History(self.out / "history.csv", COLUMNS + [c for c in target.columns if c not in COLUMNS])
-        self.vtk = ((VTKSeries(self.out / "vtk", "particles"), VTKSeries(self.out / "vtk", "target"))
-                    if cfg.time.vtk_interval > 0 else None)
+        self.vtk, self.vtk_interval = None, cfg.time.vtk_interval
+        if self.vtk_interval > 0:
+            self.vtk = (VTKSeries(self.out / "vtk", "particles"), VTKSeries(self.out / "vtk", "target"))
+        elif snapshots:  # the report's frames of a run without VTU output: 2 per rendered frame
+            self.vtk_interval = cfg.time.end / (2 * cfg.report.frames)
+            self.vtk = (VTKSeries(self.out / "snapshots", "particles"), VTKSeries(self.out / "snapshots", "target"))
         self.e0 = solver.state.kinetic_energy()
         self.flight = frame(target, cfg.projectile.angle_deg)[0]
         self.peaks = Peaks()
@@ -96,7 +102,7 @@ class Recorder:
                 self.next_field[name] += spec["interval"]
         if self.vtk is not None and t >= self.next_vtk - 1e-15:
             self._frame(*self.vtk)
-            self.next_vtk += self.cfg.time.vtk_interval
+            self.next_vtk += self.vtk_interval
 
     def last_state(self) -> None:
         """The state where a run stopped early: ``last_state_00000.vtu`` (particles, non-finite

@@ -39,7 +39,7 @@ from .recorder import Recorder
 from .scheme import CouplingState, PartitionedScheme
 from .target import Target
 
-EARLIER_OUTPUTS = ("vtk", "fields", "residual_deflection.csv", "last_state*")
+EARLIER_OUTPUTS = ("vtk", "snapshots", "fields", "report", "residual_deflection.csv", "last_state*")
 
 
 class Interrupted(RuntimeError):
@@ -62,10 +62,11 @@ class Run:
     compile_s: float
 
 
-def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True):
-    """Run a case; write its outputs under ``out``; return the summary dictionary."""
+def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True, snapshots=False):
+    """Run a case; write its outputs under ``out``; return the summary dictionary. ``snapshots``:
+    keep the frames a report renders when the case writes no VTU series."""
     t_start = time.perf_counter()
-    run = set_up(cfg, raw, out)
+    run = set_up(cfg, raw, out, snapshots)
     t_loop = time.perf_counter()
     status, message = march(run, progress)
     run.recorder.close(run.state, status == "completed")
@@ -77,7 +78,7 @@ def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True):
     return summary
 
 
-def set_up(cfg: CaseConfig, raw: dict, out) -> Run:
+def set_up(cfg: CaseConfig, raw: dict, out, snapshots=False) -> Run:
     """Everything before the first step, inputs checked; then the folder is claimed for the run."""
     out = output_folder(out)
     p = cfg.projectile
@@ -93,7 +94,7 @@ def set_up(cfg: CaseConfig, raw: dict, out) -> Run:
     remove_earlier_outputs(out)
     run = Run(cfg, raw, out, solver, info, d0, target, scheme, state, None, compile_s)
     write_json(out / "summary.json", started(run))
-    run.recorder = Recorder(out, cfg, solver, target)
+    run.recorder = Recorder(out, cfg, solver, target, snapshots)
     return run
 
 
