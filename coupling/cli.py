@@ -1,7 +1,9 @@
 """The ``birdstrike`` command.
 
     birdstrike cases                                   list the built-in cases
-    birdstrike run CASE_OR_PATH --out DIR [--set key=value ...]
+    birdstrike run CASE_OR_PATH --out DIR [--set key=value ...] [--report] [--threads N]
+                   [--checkpoint-interval S]
+    birdstrike resume DIR [--set time.end=T] [--checkpoint-interval S]
     birdstrike mesh NAME --out FILE.msh [--set key=value ...]
     birdstrike modal [TARGET|FILE.msh] [--json] [--update] [--vtu DIR] [--png DIR]
 """
@@ -13,9 +15,9 @@ from pathlib import Path
 
 from projectile.solver import Divergence
 
-from . import structure_cli
+from . import structure_cli, threads
 from .config import builtin_cases, load_case
-from .run import Interrupted, run_case
+from .run import Interrupted, resume_case, run_case
 
 
 def _cases(args):
@@ -27,18 +29,45 @@ def _cases(args):
 
 
 def _run(args):
+    threads.apply(args.threads)
     cfg, raw = load_case(args.case, args.set)
     out = Path(args.out)
     print(f"{cfg.name}: {cfg.description}", flush=True)
-    s = run_case(cfg, raw, out, progress=not args.quiet)
+    s = run_case(cfg, raw, out, progress=not args.quiet, snapshots=args.report,
+                 checkpoint_interval=args.checkpoint_interval)
+    _print_summary(s, out)
+    if args.report:
+        from .report import write_report
+        print(f"report: {write_report(out)}")
+    return 0
+
+
+def _resume(args):
+    threads.apply(args.threads)
+    out = Path(args.folder)
+    s = resume_case(out, args.set, progress=not args.quiet, checkpoint_interval=args.checkpoint_interval)
+    _print_summary(s, out)
+    return 0
+
+
+def _print_summary(s, out):
     print(f"{s['particles']} particles, {s['steps']} steps to {s['time_end_s']:.4g} s; "
           f"compile {s['compile_time_s']:.1f} s, stepping {s['stepping_time_s']:.1f} s "
           f"({s['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s)")
     print(f"impulse {s['impulse_Ns']:.4g} N s = {s['impulse_ratio']:.3f} m u0; peak force "
           f"{s['peak_force_N']:.4g} N; mid-pulse force {s['mid_pulse_force_ratio']:.3f} x rho0 A u0^2 "
           f"({s['stagnation_force_theory_N']:.4g} N); energy error {s['energy_error']:.2%}")
-    print(f"outputs in {out}/ (history.csv, summary.json{', vtk/particles.pvd' if cfg.time.vtk_interval else ''})")
-    return 0
+    print(f"outputs in {out}/")
+
+
+def _common(p):
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a case key, e.g. projectile.count=15872 (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress report")
+    p.add_argument("--threads", metavar="N", help=f"numba threads (default: ${threads.ENV}, else the cores "
+                   "this process may use)")
+    p.add_argument("--checkpoint-interval", type=float, metavar="S",
+                   help="write a checkpoint every S seconds of simulated time (for 'birdstrike resume')")
 
 
 def parser():
@@ -50,10 +79,13 @@ def parser():
     r = sub.add_parser("run", help="run a built-in case or a case file")
     r.add_argument("case", help="built-in case name (see 'birdstrike cases') or path to a .toml file")
     r.add_argument("--out", required=True, help="output folder")
-    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a case key, e.g. projectile.count=15872 (repeatable)")
-    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--report", action="store_true", help="write report.html (keeps frames to render)")
+    _common(r)
     r.set_defaults(func=_run)
+    r = sub.add_parser("resume", help="continue a run from its last checkpoint")
+    r.add_argument("folder", help="the run's output folder (made with --checkpoint-interval)")
+    _common(r)
+    r.set_defaults(func=_resume)
     structure_cli.register(sub)
     return p
 

@@ -5,26 +5,42 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
+import sys
 from pathlib import Path
 
 import meshio
 import numpy as np
 
+EARLIER_OUTPUTS = ("vtk", "snapshots", "fields", "report", "residual_deflection.csv", "last_state*", "checkpoint.pkl")
+
 
 class History:
-    """Rows written to ``history.csv`` as they come (flushed, so a crash keeps what was written)."""
+    """Rows written to ``history.csv`` as they come (flushed, so a crash keeps what was written).
+    Pickled without its file (a checkpoint); ``reopen`` writes the rows it holds anew and goes on
+    appending, so a resumed run's file has exactly the rows up to its checkpoint."""
 
     def __init__(self, path: Path, columns):
+        self.path = Path(path)
         self.columns = list(columns)
         self.rows = []
-        self._file = open(path, "w", newline="")
+        self._open()
+
+    def _open(self):
+        self._file = open(self.path, "w", newline="")
         self._csv = csv.writer(self._file)
         self._csv.writerow(self.columns)
+        self._csv.writerows([self._format(r) for r in self.rows])
+        self._file.flush()
+
+    @staticmethod
+    def _format(values):
+        return [f"{v:.9g}" for v in values]
 
     def add(self, row: dict):
         values = [row[c] for c in self.columns]
         self.rows.append(values)
-        self._csv.writerow([f"{v:.9g}" for v in values])
+        self._csv.writerow(self._format(values))
         self._file.flush()
 
     def column(self, name):
@@ -32,6 +48,16 @@ class History:
 
     def close(self):
         self._file.close()
+
+    def reopen(self):
+        """After unpickling: the file holds the header and this history's rows, open to append."""
+        self._open()
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_file", None)
+        state.pop("_csv", None)
+        return state
 
 
 class VTKSeries:
@@ -100,3 +126,29 @@ def write_lines(path: Path, lines):
         writer.writerow(["line", "s_m", "deflection_m"])
         for k, (sv, wv) in enumerate(lines, start=1):
             writer.writerows([[k, f"{a:.9g}", f"{b:.9g}"] for a, b in zip(sv, wv)])
+
+
+def output_folder(out) -> Path:
+    """The run's output folder, created if new; a one-line error when it cannot hold a run."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file, expected a folder for the run's outputs")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {out}: cannot create the folder ({exc.strerror}), expected a writable path") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out}: not writable, expected a folder this user can write to")
+    return out
+
+
+def remove_earlier_outputs(out: Path, patterns=EARLIER_OUTPUTS) -> None:
+    """Remove the outputs of an earlier run in ``out`` that this run would not overwrite (VTU
+    frames, field snapshots, report, residual deflection, last state, checkpoint): they would be
+    read as this run's. Says so on stderr."""
+    gone = sorted({p for pattern in patterns for p in out.glob(pattern)})
+    for p in gone:
+        shutil.rmtree(p) if p.is_dir() else p.unlink()
+    if gone:
+        print(f"{out}: removed the outputs of an earlier run ({', '.join(p.name for p in gone)})",
+              file=sys.stderr)

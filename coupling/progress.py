@@ -17,6 +17,7 @@ class Progress:
         self.name, self.t_end, self.every = name, t_end, every
         self.stream = stream if stream is not None else sys.stderr
         self.t0 = self.last = time.perf_counter()
+        self.step0 = None                   # the first step reported (a resumed run starts late)
         self.bar = None
         isatty = getattr(self.stream, "isatty", None)
         if isatty is not None and isatty():
@@ -27,7 +28,9 @@ class Progress:
 
     def update(self, t: float, step: int) -> None:
         now = time.perf_counter()
-        rate = step / (now - self.t0) if now > self.t0 else 0.0
+        if self.step0 is None:
+            self.step0 = step - 1
+        rate = (step - self.step0) / (now - self.t0) if now > self.t0 else 0.0
         if self.bar is not None:
             self.bar.set_postfix_str(f"{rate:.0f} steps/s", refresh=False)
             self.bar.update(t * 1e3 - self.bar.n)

@@ -18,10 +18,7 @@ Every summary write is atomic (a temporary file renamed over the old one), so a 
 """
 from __future__ import annotations
 
-import os
-import shutil
 import signal
-import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -33,14 +30,12 @@ from projectile.solver import Divergence, SPHSolver, warmup
 from .build import build_bird, build_target, warm_contact
 from .config import CaseConfig
 from .finish import finish, started
-from .outputs import write_json
+from .checkpoint import Checkpoints, check_interval, prepare_resume
+from .outputs import output_folder, remove_earlier_outputs, write_json
 from .progress import Progress
 from .recorder import Recorder
 from .scheme import CouplingState, PartitionedScheme
 from .target import Target
-
-EARLIER_OUTPUTS = ("vtk", "snapshots", "fields", "report", "residual_deflection.csv", "last_state*")
-
 
 class Interrupted(RuntimeError):
     """A run stopped by SIGINT or SIGTERM (its outputs so far are written)."""
@@ -62,13 +57,30 @@ class Run:
     compile_s: float
 
 
-def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True, snapshots=False):
+def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True, snapshots=False, checkpoint_interval=None):
     """Run a case; write its outputs under ``out``; return the summary dictionary. ``snapshots``:
-    keep the frames a report renders when the case writes no VTU series."""
+    keep the frames a report renders when the case writes no VTU series; ``checkpoint_interval``
+    [s of simulated time]: write a checkpoint that often (None: none; ``checkpoint``)."""
     t_start = time.perf_counter()
+    if checkpoint_interval is not None:
+        check_interval(checkpoint_interval)
     run = set_up(cfg, raw, out, snapshots)
+    checkpoints = Checkpoints(run.out, checkpoint_interval) if checkpoint_interval is not None else None
+    return complete(run, t_start, progress, checkpoints)
+
+
+def resume_case(folder, sets=(), progress=True, checkpoint_interval=None):
+    """Continue the run in ``folder`` from its last checkpoint (``checkpoint``), to the end time
+    ``sets`` may move (``time.end=T``); returns the summary dictionary."""
+    t_start = time.perf_counter()
+    run, checkpoints = prepare_resume(folder, sets, checkpoint_interval)
+    return complete(run, t_start, progress, checkpoints)
+
+
+def complete(run: Run, t_start: float, progress=True, checkpoints=None):
+    """March a set-up run to its end and finish it; raise when it did not complete."""
     t_loop = time.perf_counter()
-    status, message = march(run, progress)
+    status, message = march(run, progress, checkpoints)
     run.recorder.close(run.state, status == "completed")
     summary = finish(run, status, message, time.perf_counter() - t_loop, t_start)
     if status == "diverged":
@@ -98,22 +110,24 @@ def set_up(cfg: CaseConfig, raw: dict, out, snapshots=False) -> Run:
     return run
 
 
-def march(run: Run, progress=True) -> tuple[str, str]:
+def march(run: Run, progress=True, checkpoints=None) -> tuple[str, str]:
     """Step to the end time; returns (status, message)."""
     t = run.cfg.time
     st = run.solver.state
     bar = Progress(run.cfg.name, t.end) if progress else None
-    run.recorder.record(run.state)
+    if not run.recorder.history.rows:
+        run.recorder.record(run.state)
     with stop_signals() as caught:
         try:
             while run.scheme.running(t.end, t.max_steps):
                 run.scheme.step(run.state, t.end)
                 run.recorder.after_step(run.state)
+                if checkpoints is not None:
+                    checkpoints.after_step(run)
                 if bar is not None:
                     bar.update(st.t, st.step)
                 if caught:
-                    run.recorder.last_state()
-                    return "interrupted", f"stopped by {caught[0]} at t = {st.t:.6g} s (step {st.step})"
+                    return stopped(run, checkpoints, f"stopped by {caught[0]} at t = {st.t:.6g} s (step {st.step})")
         except Divergence as exc:
             run.recorder.last_state()
             return "diverged", str(exc)
@@ -121,6 +135,15 @@ def march(run: Run, progress=True) -> tuple[str, str]:
             if bar is not None:
                 bar.close()
     return "completed", ""
+
+
+def stopped(run: Run, checkpoints, message: str) -> tuple[str, str]:
+    """An interrupted run: its last state, and a checkpoint to resume from when it keeps them."""
+    run.recorder.last_state()
+    if checkpoints is not None:
+        checkpoints.save(run)
+        message += "; resume with: birdstrike resume " + str(run.out)
+    return "interrupted", message
 
 
 @contextmanager
@@ -148,28 +171,3 @@ def stop_signals():
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
-
-
-def output_folder(out) -> Path:
-    """The run's output folder, created if new; a one-line error when it cannot hold a run."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out}: is a file, expected a folder for the run's outputs")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"--out {out}: cannot create the folder ({exc.strerror}), expected a writable path") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise ValueError(f"--out {out}: not writable, expected a folder this user can write to")
-    return out
-
-
-def remove_earlier_outputs(out: Path) -> None:
-    """Remove the VTU frames, field snapshots, residual deflection and last state of an earlier
-    run in ``out`` (they would be read as this run's), saying so on stderr."""
-    gone = sorted({p for pattern in EARLIER_OUTPUTS for p in out.glob(pattern)})
-    for p in gone:
-        shutil.rmtree(p) if p.is_dir() else p.unlink()
-    if gone:
-        print(f"{out}: removed the outputs of an earlier run ({', '.join(p.name for p in gone)})",
-              file=sys.stderr)

@@ -136,3 +136,18 @@ def test_progress_in_a_log_is_plain_lines():
     for k in range(1000):
         p.update(1e-6 * k, k)
     assert quiet.getvalue() == ""                            # at most a line a minute
+
+
+def test_thread_count_follows_the_usable_cores(capsys, monkeypatch):
+    from coupling import threads
+    monkeypatch.delenv(threads.ENV, raising=False)
+    monkeypatch.setattr(threads, "usable_cores", lambda: 2)
+    assert threads.choose() == 2
+    assert threads.choose(5) == 2 and "warning: --threads = 5: more than the 2 cores" in capsys.readouterr().err
+    monkeypatch.setenv(threads.ENV, "1")
+    assert threads.choose() == 1 and threads.choose(2) == 2        # the option wins over the variable
+    monkeypatch.setenv(threads.ENV, "two")
+    with pytest.raises(ValueError, match="BIRDSTRIKE_THREADS = 'two': expected a whole number"):
+        threads.choose()
+    with pytest.raises(ValueError, match="--threads = '-1'"):
+        threads.choose("-1")
