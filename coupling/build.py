@@ -36,8 +36,13 @@ def build_target(cfg: CaseConfig) -> Target:
 
     mesh = meshes.load(t.mesh, **t.mesh_params)
     chosen = {r: material(r, spec) for r, spec in t.materials.items()}
-    linear = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)})
-    mats = linear | {r: m for r, m in chosen.items() if not isinstance(m, str)}
+    given = {r: m for r, m in chosen.items() if not isinstance(m, str)}   # nonlinear models
+    for r in given:
+        try:
+            mesh.region(r)
+        except ValueError as exc:
+            raise ValueError(f"target.materials.{r}: {exc}") from None
+    mats = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)}, skip=given) | given
     fixed = [Fixed(f) if isinstance(f, str) else Fixed(f["group"], f.get("components", "xyz")) for f in t.fixed]
     bolts = sorted((g for g in mesh.surfaces if g.startswith("bolt_") and g[5:].isdigit()),
                    key=lambda g: int(g[5:])) if t.bolts else []

@@ -265,17 +265,24 @@ def _strength(data: dict):
     return _build(STRENGTH_KINDS[kind], data, "projectile.strength")
 
 
+def _check_table(name, value):
+    if not isinstance(value, dict):
+        raise ValueError(f"{name} = {value!r}: a section, expected a table of its keys (e.g. --set {name}.<key>=...)")
+    return value
+
+
 def case_from_dict(raw: dict) -> CaseConfig:
     raw = copy.deepcopy(raw)
     top = {"case", "projectile", "target", "contact", "time", "report"}
     for k in raw:
         if k not in top:
             raise ValueError(f"{k}: unknown section (expected one of {sorted(top)})")
+        _check_table(k, raw[k])
     case = raw.get("case", {})
     p = dict(raw.get("projectile", {}))
     if not p:
         raise ValueError("projectile: missing section")
-    sub = {k: p.pop(k, {}) for k in ("eos", "strength", "numerics")}
+    sub = {k: _check_table(f"projectile.{k}", p.pop(k, {})) for k in ("eos", "strength", "numerics")}
     geo_names = {f.name for f in dataclasses.fields(BirdGeometry)}
     allowed = geo_names | {"velocity", "angle_deg", "standoff", "aim", "eos", "strength", "numerics"}
     unknown = sorted(set(raw["projectile"]) - allowed)
@@ -329,22 +336,34 @@ def parse_value(text: str):
 
 
 def apply_sets(raw: dict, sets) -> dict:
-    """Apply ``key=value`` overrides (dotted keys) to a raw case dictionary."""
-    raw = copy.deepcopy(raw)
+    """Apply ``key=value`` overrides (dotted keys, TOML values) to a raw case dictionary."""
+    values = {}
     for item in sets or ():
         if "=" not in item:
             raise ValueError(f"--set {item!r}: expected key=value, e.g. projectile.velocity=120")
         key, text = item.split("=", 1)
-        parts = key.strip().split(".")
+        values[key.strip()] = parse_value(text.strip())
+    return set_values(raw, values)
+
+
+def set_values(raw: dict, values: dict) -> dict:
+    """A copy of ``raw`` with ``{dotted key: value}`` set; a table (section) cannot be replaced by
+    a value. Setting the particle count drops the spacing and the other way round."""
+    raw = copy.deepcopy(raw)
+    for key, value in values.items():
+        parts = key.split(".")
         node = raw
         for part in parts[:-1]:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
                 raise ValueError(f"--set {key}: {part} is not a section")
-        node[parts[-1]] = parse_value(text.strip())
-        if key.strip() == "projectile.count":
+        if isinstance(node.get(parts[-1]), dict) and not isinstance(value, dict):
+            raise ValueError(f"--set {key} = {value!r}: {key} is a section, expected a value for one of its keys "
+                             f"({', '.join(f'{key}.{k}' for k in node[parts[-1]])})")
+        node[parts[-1]] = value
+        if key == "projectile.count":
             raw["projectile"].pop("spacing", None)
-        elif key.strip() == "projectile.spacing":
+        elif key == "projectile.spacing":
             raw["projectile"].pop("count", None)
     return raw
 

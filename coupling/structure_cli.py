@@ -69,73 +69,86 @@ def _rows_for(modes, structure, measured):
              "measured_hz": None, "error": None} for m in modes if m["kind"] != "rigid-body"]
 
 
-def modal_command(args) -> int:
+def modal_rows(target="tube", params=None, materials=None, fixed=(), element=None, joint_stiffness=None,
+               n_modes=80, say=print):
+    """Free-free (or clamped at ``fixed``) modal analysis of a built-in target or ``.msh`` file;
+    for the [Pernas2020] tube the longitudinal modes against the measured ones. Returns
+    (structure, modes, shapes, rows, measured or None)."""
     import meshes
     from structure.modal import PERNAS2020_MEASURED_HZ, format_table, modal_analysis
     from structure.targets import default_structure
     t0 = time.perf_counter()
-    say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
-    params = _kv(args.set, "set")
-    if args.modes < 7:
-        raise ValueError(f"--modes = {args.modes}: expected at least 7 (six rigid-body modes)")
-    mesh = meshes.load(args.target, **params)
-    s = default_structure(mesh, _kv(args.material, "material"), args.fixed or (),
-                          joint_stiffness=args.joint_stiffness, element=args.element)
-    is_tube = "tube" in mesh.regions and not args.fixed
-    measured = PERNAS2020_MEASURED_HZ if is_tube else None
-    modes, shapes = modal_analysis(s, args.modes)
-    t1 = time.perf_counter()
+    if n_modes < 7:
+        raise ValueError(f"--modes = {n_modes}: expected at least 7 (six rigid-body modes)")
+    mesh = meshes.load(target, **(params or {}))
+    s = default_structure(mesh, materials or {}, fixed or (), joint_stiffness=joint_stiffness, element=element)
+    measured = PERNAS2020_MEASURED_HZ if "tube" in mesh.regions and not fixed else None
+    modes, shapes = modal_analysis(s, n_modes)
     rows = _rows_for(modes, s, measured)
     n_rigid = sum(m["kind"] == "rigid-body" for m in modes)
     say(s.summary())
     say(f"{len(modes)} modes up to {modes[-1]['frequency_hz']:.0f} Hz, {n_rigid} rigid-body, "
-        f"computed in {t1 - t0:.1f} s")
+        f"computed in {time.perf_counter() - t0:.1f} s")
     if measured is not None:
         say(format_table(rows, "longitudinal modes, nominal model [Pernas2020]:"))
     else:
         for r in rows[:20]:
             say(f"{r['n']:>4} {r['frequency_hz']:>11.1f} Hz  {r['kind']}")
+    return s, modes, shapes, rows, measured
+
+
+def updated_tube(s, n_modes, measured, say=print) -> dict:
+    """Model updating of the tube on its measured modes (``structure.model_update``): the fitted
+    parameters, the updated modes against the measured ones and the joint-stiffness profile."""
+    from structure.model_update import PARAMS, TubeUpdater
+    from structure.modal import format_table
+    u = TubeUpdater(s, n_modes=n_modes)
+    say("model updating (least squares on the six measured longitudinal modes):")
+    fit = u.fit(log=say)
+    units = {"joint_stiffness_Pa_per_m": "Pa/m", "tube_E_Pa": "Pa", "plate_rho_kg_per_m3": "kg/m^3"}
+    nominal = {PARAMS[0]: u.k0, PARAMS[1]: u.E0, PARAMS[2]: u.rho0}
+    for k, v in fit.items():
+        lo, hi = u.bounds[k]
+        say(f"  {k:<26} {v:11.4g} {units[k]:<7} (nominal {nominal[k]:.4g}, bounds [{lo:.3g}, {hi:.3g}])")
+    say("  joint-stiffness profile (E, rho_p refitted at each fixed k, reduced model):")
+    for k, E, rho, err in u.profile:
+        say(f"    k = {k:8.1e} Pa/m: E = {E / 1e9:5.1f} GPa, rho_p = {rho:6.0f} kg/m^3, "
+            f"max |error| = {100 * err:4.1f} %")
+    ff, lf = u.full_result
+    umodes = [{"frequency_hz": float(ff[i]), "kind": "longitudinal" if lf[i] else "other"} for i in range(len(ff))]
+    urows = _rows_for(umodes, s, measured)
+    say(format_table(urows, "longitudinal modes, updated model (full eigen-solve):"))
+    return {"parameters": {k: float(v) for k, v in fit.items()}, "modes": urows,
+            "joint_profile": [dict(zip(PARAMS + ("max_error",), map(float, p))) for p in u.profile]}
+
+
+def modal_command(args) -> int:
+    t0 = time.perf_counter()
+    say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
+    s, modes, shapes, rows, measured = modal_rows(
+        args.target, _kv(args.set, "set"), _kv(args.material, "material"), args.fixed or (), args.element,
+        args.joint_stiffness, args.modes, say)
     result = {"modes": rows}
     if args.update:
-        if not is_tube:
+        if measured is None:
             raise ValueError(f"--update: target '{args.target}' has no tube region, expected "
                              "the [Pernas2020] tube with its end plates")
-        from structure.model_update import PARAMS, TubeUpdater
-        u = TubeUpdater(s, n_modes=args.modes)
-        say("model updating (least squares on the six measured longitudinal modes):")
-        fit = u.fit(log=say)
-        units = {"joint_stiffness_Pa_per_m": "Pa/m", "tube_E_Pa": "Pa",
-                 "plate_rho_kg_per_m3": "kg/m^3"}
-        nominal = {PARAMS[0]: u.k0, PARAMS[1]: u.E0, PARAMS[2]: u.rho0}
-        for k, v in fit.items():
-            lo, hi = u.bounds[k]
-            say(f"  {k:<26} {v:11.4g} {units[k]:<7} (nominal {nominal[k]:.4g}, bounds "
-                f"[{lo:.3g}, {hi:.3g}])")
-        say("  joint-stiffness profile (E, rho_p refitted at each fixed k, reduced model):")
-        for k, E, rho, err in u.profile:
-            say(f"    k = {k:8.1e} Pa/m: E = {E / 1e9:5.1f} GPa, rho_p = {rho:6.0f} kg/m^3, "
-                f"max |error| = {100 * err:4.1f} %")
-        ff, lf = u.full_result
-        umodes = [{"frequency_hz": float(ff[i]), "kind": "longitudinal" if lf[i] else "other"}
-                  for i in range(len(ff))]
-        urows = _rows_for(umodes, s, measured)
-        say(format_table(urows, "longitudinal modes, updated model (full eigen-solve):"))
-        result["updated"] = {"parameters": {k: float(v) for k, v in fit.items()},
-                             "modes": urows,
-                             "joint_profile": [dict(zip(PARAMS + ("max_error",), map(float, p)))
-                                               for p in u.profile]}
+        result["updated"] = updated_tube(s, args.modes, measured, say)
     say(f"total time {time.perf_counter() - t0:.1f} s")
     if args.vtu or args.png:
-        from structure.mode_output import write_png, write_vtu
-        pick = [i for i, m in enumerate(modes) if m["kind"] != "rigid-body"]
-        if measured is not None:
-            pick = [i for i, m in enumerate(modes) if m["kind"] == "longitudinal"][:6]
-        if args.vtu:
-            path = write_vtu(s, modes, shapes, pick, args.vtu)
-            say(f"wrote {path}")
-        if args.png:
-            for path in write_png(s, modes, shapes, pick[:6], args.png):
-                say(f"wrote {path}")
+        _write_shapes(args, s, modes, shapes, measured, say)
     if args.json:
-        print(json.dumps({"modes": result["modes"]} if not args.update else result))
+        print(json.dumps(result))
     return 0
+
+
+def _write_shapes(args, s, modes, shapes, measured, say):
+    from structure.mode_output import write_png, write_vtu
+    pick = [i for i, m in enumerate(modes) if m["kind"] != "rigid-body"]
+    if measured is not None:
+        pick = [i for i, m in enumerate(modes) if m["kind"] == "longitudinal"][:6]
+    if args.vtu:
+        say(f"wrote {write_vtu(s, modes, shapes, pick, args.vtu)}")
+    if args.png:
+        for path in write_png(s, modes, shapes, pick[:6], args.png):
+            say(f"wrote {path}")

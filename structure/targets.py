@@ -24,13 +24,16 @@ def tube_materials(E_tube=None, rho_tube=None, rho_plate=None):
     return {"tube": tube, "end_plate_impact": plate, "end_plate_far": plate}
 
 
-def default_materials(mesh, overrides: dict | None = None) -> dict:
-    """Region -> material: overrides, then the builder's suggestion, then tube defaults."""
+def default_materials(mesh, overrides: dict | None = None, skip=()) -> dict:
+    """Region -> material: overrides, then the builder's suggestion, then tube defaults; the
+    regions in ``skip`` (given a material of another kind by the caller) are left out."""
     out = {}
     sugg = dict(mesh.info.get("material", {}))
     if "tube" in mesh.regions:
         sugg.update({k: v for k, v in tube_materials().items() if k in mesh.regions})
     for r in mesh.regions:
+        if r in skip:
+            continue
         m = (overrides or {}).get(r, sugg.get(r))
         if m is None:
             raise ValueError(f"material of region '{r}': not given, expected --material "
