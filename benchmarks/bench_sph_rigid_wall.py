@@ -3,7 +3,8 @@
 Prints particle-steps/s and pair-evaluations/s (ordered interacting pairs i, j with r < 2h processed
 by the pair loop, per second of stepping) after a warm-up, and the time split between the SPH pair
 loop, the rest of the SPH step and the contact. With ``--pysph PYTHON`` it also runs the PySPH
-peer (``shared/peers/pysph_gelatine.py``) on the same bird right after, and prints the ratios.
+peer (``benchmarks/peers/pysph_gelatine.py``, whose header says how to install PySPH) on the
+same bird right after, and prints the ratios.
 
 Two birdstrike models are measured: the case's own (linear EOS, Newtonian viscosity, density
 diffusion and artificial stress) and the peer's, the terms of PySPH's WCSPHScheme as the peer
@@ -71,7 +72,7 @@ def main():
 def run_pysph(args):
     """Run the PySPH peer on the same bird; print its line and return (M particle-steps/s, steps/s),
     or None if it printed no result."""
-    peer = Path(__file__).resolve().parents[2] / "shared" / "peers" / "pysph_gelatine.py"
+    peer = Path(__file__).resolve().parent / "peers" / "pysph_gelatine.py"
     cmd = [args.pysph, str(peer), str(args.count), "--openmp", "--max-steps", str(args.steps),
            "--disable-output", "-d", "/tmp/pysph-bench-out"]
     text = subprocess.run(cmd, capture_output=True, text=True).stdout

@@ -133,20 +133,6 @@ def build_bird(cfg: CaseConfig, target: Target):
     return solver, info, d0
 
 
-def bird_readings(solver, target, direction):
-    """The bird's kinematics [Pernas2020]: the velocity of its back end along the flight direction
-    and the diameter of the sheet it spreads into along the target (particles within 2h of the
-    face plane, on its front side)."""
-    st = solver.state
-    rear = solver.rear[st.ids]
-    rel = st.x - target.centre
-    gap = rel @ target.normal
-    on_face = (gap < 2.0 * solver.h) & (gap > -solver.h)
-    radial = np.linalg.norm(rel[on_face] - np.outer(gap[on_face], target.normal), axis=1)
-    return dict(back_end_velocity_m_s=float((st.v[rear] @ direction).mean()),
-                spread_diameter_m=2.0 * float(radial.max()) if on_face.any() else 0.0)
-
-
 def warm_contact():
     """Compile (or load from cache) the contact kernels; returns the seconds spent."""
     t0 = time.perf_counter()

@@ -1,5 +1,5 @@
 """Analytical relations for a soft body striking a rigid target (Wilbeck 1977; [Cwiklak2022],
-[Zhou2019]; ``shared/reference/experiments.md`` section 2).
+[Zhou2019]; ``docs/models.md``, section "Rigid-target theory").
 
 * Hugoniot pressure P_H = rho0 Us u0, Us = c0 + k u0 (water: c0 = 1483 m/s, k = 2);
 * stagnation pressure P_S = rho0 u0^2 / 2, steady force F = rho0 A u0^2;

@@ -5,7 +5,7 @@ Galerkin linear elasticity on hexahedra, K = sum_e int B^T C B dV (scikit-fem
 (M_ii = sum_j M_ij). Elements: ``hex1`` (8-node trilinear, 2x2x2 Gauss) or ``hex2`` (27-node
 triquadratic Lagrange, 3x3x3 Gauss, on the linear hexahedral geometry). Full-integration Hex1
 locks in thin-plate bending; Hex2 with one element per layer does not (measured in
-``shared/design.md``), and its row-sum lumped mass stays positive (the 20-node serendipity
+``docs/models.md``), and its row-sum lumped mass stays positive (the 20-node serendipity
 element's does not). Nodes are scikit-fem's DOF points: mesh vertices first (same indices as the
 TargetMesh points), then for Hex2 edge midpoints, face centres, element centres; DOF 3 k + c
 is component c of node k.

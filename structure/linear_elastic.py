@@ -5,8 +5,8 @@
 
 assembled by scikit-fem (``skfem.models.elasticity.linear_elasticity``). The dilatational wave
 speed c_d = sqrt((lambda + 2 mu) / rho) bounds the element time step; the bar speed is
-sqrt(E / rho). Library values from ``shared/reference/experiments.md`` sec. 3 ([Pernas2020],
-[Zhou2019], [Cwiklak2022], [Cwiklak2024]); entries marked assumed there are assumptions here.
+sqrt(E / rho). Library values from the studies ([Pernas2020], [Zhou2019], [Cwiklak2022],
+[Cwiklak2024]); the values they leave out are assumptions, listed in ``docs/cases.md``.
 """
 from __future__ import annotations
 
