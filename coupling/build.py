@@ -4,12 +4,14 @@ aim point. SI units."""
 from __future__ import annotations
 
 import math
+import os
+import sys
 import time
 
 import numpy as np
 
-from projectile.particles import generate
-from projectile.solver import SPHSolver
+from projectile.particles import estimated_count, generate
+from projectile.solver import SPHSolver, memory_estimate
 from projectile.state import ParticleState
 
 from .config import CaseConfig
@@ -44,6 +46,10 @@ def build_target(cfg: CaseConfig) -> Target:
             raise ValueError(f"target.materials.{r}: {exc}") from None
     mats = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)}, skip=given) | given
     fixed = [Fixed(f) if isinstance(f, str) else Fixed(f["group"], f.get("components", "xyz")) for f in t.fixed]
+    for f in fixed:
+        if f.group not in mesh.group_names():
+            raise ValueError(f"target.fixed: group {f.group!r} is not in mesh '{t.mesh}', expected one of "
+                             f"{sorted(mesh.group_names())}")
     bolts = sorted((g for g in mesh.surfaces if g.startswith("bolt_") and g[5:].isdigit()),
                    key=lambda g: int(g[5:])) if t.bolts else []
     if t.bolts and not bolts:
@@ -80,24 +86,47 @@ def frame(target, angle_deg):
     return d, np.column_stack([b1, np.cross(b3, b1), b3])
 
 
+def on_face(target, points) -> np.ndarray:
+    """Whether each point [m], projected along the target normal, falls on a triangle of the
+    impact face (barycentric coordinates of the projection)."""
+    n = target.normal
+    tri = target.nodes[target.tris]                                   # (t, 3, 3)
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+    den = d00 * d11 - d01 * d01
+    hit = np.zeros(len(points), bool)
+    for k, p in enumerate(np.asarray(points, float)):
+        r = p - tri[:, 0]
+        rr = r - np.outer(r @ n, n)
+        d20, d21 = (rr * e1).sum(1), (rr * e2).sum(1)
+        v, w = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+        hit[k] = np.any((v >= -1e-9) & (w >= -1e-9) & (v + w <= 1 + 1e-9))
+    return hit
+
+
 def aim_point(target, aim):
     """The point the bird is aimed at [m]: the target's impact point moved by ``aim`` = (a, b) in
     its plane; a one-line error when it is off the impact face (the bird would miss)."""
     n, t1 = target.normal, target.tangent
     p = target.centre + aim[0] * t1 + aim[1] * np.cross(n, t1)
-    if aim[0] or aim[1]:
-        tri = target.nodes[target.tris]                      # (n, 3, 3)
-        e1, e2, r = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p - tri[:, 0]
-        # barycentric coordinates of p projected along n onto each triangle
-        d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
-        rr = r - np.outer(r @ n, n)
-        d20, d21 = (rr * e1).sum(1), (rr * e2).sum(1)
-        den = d00 * d11 - d01 * d01
-        v, w = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
-        if not np.any((v >= -1e-9) & (w >= -1e-9) & (v + w <= 1 + 1e-9)):
-            raise ValueError(f"projectile.aim = {list(aim)} m: the trajectory misses the target's impact "
-                             "face, expected an aim point on it (offsets from its impact point)")
+    if (aim[0] or aim[1]) and not on_face(target, p[None])[0]:
+        raise ValueError(f"projectile.aim = {list(aim)} m: the trajectory misses the target's impact "
+                         "face, expected an aim point on it (offsets from its impact point)")
     return p
+
+
+def check_footprint(target, x, direction, aim, diameter):
+    """A one-line error when the bird's footprint (its particles ``x`` carried along the flight
+    ``direction`` onto the target plane; the corners of their convex hull) leaves the impact face."""
+    from scipy.spatial import ConvexHull
+    n, t1 = target.normal, target.tangent
+    s = -((x - target.centre) @ n) / (direction @ n)
+    y = x + s[:, None] * direction
+    plane = np.column_stack([(y - target.centre) @ t1, (y - target.centre) @ np.cross(n, t1)])
+    corners = y[ConvexHull(plane).vertices]
+    if not on_face(target, corners).all():
+        raise ValueError(f"projectile.aim = {list(aim)} m: the bird's footprint (diameter {diameter:.3g} m) "
+                         "leaves the target's impact face, expected a trajectory whose whole footprint lies on it")
 
 
 def place_bird(points, target, angle_deg, clearance, aim=(0.0, 0.0)):
@@ -115,6 +144,7 @@ def build_bird(cfg: CaseConfig, target: Target):
     """The bird's SPH solver placed on its trajectory, the particle generator's figures and the
     contact thickness d0 [m]."""
     p = cfg.projectile
+    check_memory(p.geometry)
     pts, info = generate(p.geometry)
     dx = info["spacing_m"]
     d0 = cfg.contact.thickness * dx
@@ -123,8 +153,10 @@ def build_bird(cfg: CaseConfig, target: Target):
         raise ValueError(f"projectile.standoff = {p.standoff} m: particles would start inside the target "
                          f"(expected more than the contact thickness {d0:.4g} m)")
     x = place_bird(pts, target, p.angle_deg, clearance, p.aim)
+    direction = frame(target, p.angle_deg)[0]
+    check_footprint(target, x, direction, p.aim, info["diameter_m"])
     n = len(x)
-    v = np.tile(p.velocity * frame(target, p.angle_deg)[0], (n, 1))
+    v = np.tile(p.velocity * direction, (n, 1))
     state = ParticleState(x=x, v=v, m=np.full(n, info["particle_mass_kg"]),
                           rho=np.full(n, p.geometry.density))
     lost = 50.0 * max(info["length_m"], target.size) + p.velocity * cfg.time.end * 4
@@ -141,3 +173,35 @@ def warm_contact():
     ContactSurface(nodes, np.array([[0, 1, 2]]), 0.05).penalty(px, np.zeros_like(px), np.ones(1),
                                                                np.ones(1), 0.1)
     return time.perf_counter() - t0
+
+
+def available_memory() -> float:
+    """Memory this machine can still give [bytes] (Linux: MemAvailable)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
+def check_memory(geometry) -> None:
+    """A one-line error before any particle is made when the bird would not fit in memory."""
+    n = estimated_count(geometry)
+    need, have = memory_estimate(n), available_memory()
+    if need > have:
+        raise ValueError(f"projectile.count = {n:.4g}: needs about {need / 1e9:.1f} GB for the particles and "
+                         f"their neighbour lists, this machine has {have / 1e9:.1f} GB available; expected "
+                         "fewer particles (or a larger spacing)")
+
+
+def report_fit(geometry, info) -> None:
+    """One line on stderr: how far ``projectile.fit`` moved the given dimension to carry the mass."""
+    if not geometry.fit:
+        return
+    key, given, made = (("length", geometry.length, info["length_m"]) if geometry.fit == "length"
+                        else ("diameter", geometry.diameter, info["diameter_m"]))
+    print(f"projectile.fit = {geometry.fit!r}: {key} {given:.4g} m -> {made:.4g} m ({made / given - 1:+.1%}) to "
+          f"carry {geometry.mass:.4g} kg at {geometry.density:.4g} kg/m^3", file=sys.stderr)

@@ -4,6 +4,7 @@
     birdstrike run CASE_OR_PATH --out DIR [--set key=value ...] [--report] [--threads N]
                    [--checkpoint-interval S]
     birdstrike resume DIR [--set time.end=T] [--checkpoint-interval S]
+    birdstrike report RUN_DIR [--out DIR]
     birdstrike mesh NAME --out FILE.msh [--set key=value ...]
     birdstrike modal [TARGET|FILE.msh] [--json] [--update] [--vtu DIR] [--png DIR]
 """
@@ -17,6 +18,8 @@ from projectile.solver import Divergence
 
 from . import structure_cli, threads
 from .config import builtin_cases, load_case
+from .report import register as register_report
+from .report import write_report
 from .run import Interrupted, resume_case, run_case
 
 
@@ -33,12 +36,16 @@ def _run(args):
     cfg, raw = load_case(args.case, args.set)
     out = Path(args.out)
     print(f"{cfg.name}: {cfg.description}", flush=True)
-    s = run_case(cfg, raw, out, progress=not args.quiet, snapshots=args.report,
-                 checkpoint_interval=args.checkpoint_interval)
+    try:
+        s = run_case(cfg, raw, out, progress=not args.quiet, snapshots=args.report,
+                     checkpoint_interval=args.checkpoint_interval)
+    except (Divergence, Interrupted):
+        if args.report:                     # the report of a run that stopped shows its last state
+            write_report(out)
+        raise
     _print_summary(s, out)
     if args.report:
-        from .report import write_report
-        print(f"report: {write_report(out)}")
+        write_report(out)
     return 0
 
 
@@ -79,7 +86,7 @@ def parser():
     r = sub.add_parser("run", help="run a built-in case or a case file")
     r.add_argument("case", help="built-in case name (see 'birdstrike cases') or path to a .toml file")
     r.add_argument("--out", required=True, help="output folder")
-    r.add_argument("--report", action="store_true", help="write report.html (keeps frames to render)")
+    r.add_argument("--report", action="store_true", help="keep frames and write OUT/report/report.html")
     _common(r)
     r.set_defaults(func=_run)
     r = sub.add_parser("resume", help="continue a run from its last checkpoint")
@@ -87,6 +94,7 @@ def parser():
     _common(r)
     r.set_defaults(func=_resume)
     structure_cli.register(sub)
+    register_report(sub)
     return p
 
 

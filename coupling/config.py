@@ -25,9 +25,23 @@ CASES_DIR = Path(__file__).parent / "cases"
 EOS_CHOICES = sorted(EOS_KINDS) + ["linear", "cubic"]
 
 
+MAX_VELOCITY = 400.0  # m/s: above the bird-strike range (certification 50-180 m/s, gas guns to 300 m/s)
+
+
 def _check(name, ok, value, unit, what):
     if not ok:
         raise ValueError(f"{name} = {value!r} {unit}: expected {what}")
+
+
+def _number(v) -> bool:
+    """A finite int or float, not a boolean."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _direction(name, v):
+    """A direction [x, y, z] of non-zero length."""
+    ok = isinstance(v, (list, tuple)) and len(v) == 3 and all(_number(a) for a in v) and any(a != 0 for a in v)
+    _check(name, ok, v, "", "a direction [x, y, z] of non-zero length")
 
 
 @dataclass(frozen=True)
@@ -43,11 +57,13 @@ class ProjectileConfig:
     angle_deg: float = 90.0
     standoff: float = 0.0
     aim: list = field(default_factory=lambda: [0.0, 0.0])
+    allow_high_velocity: bool = False
 
     def __post_init__(self):
-        _check("projectile.velocity", isinstance(self.velocity, (int, float)) and 0 < self.velocity <= 1000,
-               self.velocity, "m/s", "a positive impact speed in m/s up to 1000 (bird strike: 50-300 m/s; "
-               "km/h or mm/s given?)")
+        top = math.inf if self.allow_high_velocity else MAX_VELOCITY
+        _check("projectile.velocity", _number(self.velocity) and 0 < self.velocity <= top, self.velocity, "m/s",
+               f"a positive impact speed in m/s up to {MAX_VELOCITY:g} (bird strike: 50-300 m/s; km/h or mm/s "
+               "given?), or projectile.allow_high_velocity = true for a faster one")
         _check("projectile.aim", len(self.aim) == 2 and all(isinstance(a, (int, float)) for a in self.aim),
                self.aim, "m", "[a, b], the aim point's offset from the target's impact point along its "
                "tangent and the second in-plane axis")
@@ -118,6 +134,10 @@ class TargetConfig:
             for name in ("size", "segment", "sensor_radius"):
                 v = getattr(self, name)
                 _check(f"target.{name}", v > 0, v, "m", "a positive length")
+            _check("target.segment", self.segment <= self.size, self.segment, "m",
+                   f"a segment no larger than the wall (target.size = {self.size} m)")
+            _check("target.sensor_radius", self.sensor_radius <= self.size / 2, self.sensor_radius, "m",
+                   f"a sensor inside the wall (radius up to target.size / 2 = {self.size / 2} m)")
         else:
             _check("target.mesh", bool(self.mesh), self.mesh, "", "a built-in target name or a .msh path")
             for name, unit in (("joint_stiffness", "Pa/m"), ("rayleigh_alpha", "1/s"), ("rayleigh_beta", "s")):
@@ -137,8 +157,11 @@ class TargetConfig:
                 _check("target.fixed", ok, f, "", "a group name or a table {group, components}")
             for table, key in (("strain_gauges", "at"), ("probes", "at"), ("reactions", "group")):
                 for col, spec in getattr(self, table).items():
-                    ok = isinstance(spec, dict) and set(spec) == {key, "direction"} and len(spec["direction"]) == 3
+                    ok = isinstance(spec, dict) and set(spec) == {key, "direction"}
                     _check(f"target.{table}.{col}", ok, spec, "", f"a table with {key} and direction = [x, y, z]")
+                    _direction(f"target.{table}.{col}.direction", spec["direction"])
+            _direction("target.springback_direction", self.springback_direction)
+            _direction("target.mass_scaling_axis", self.mass_scaling_axis)
             for name, spec in self.fields.items():
                 ok = (isinstance(spec, dict) and set(spec) == {"group", "x", "y", "direction", "interval"}
                       and spec["interval"] > 0)
@@ -230,14 +253,42 @@ def _build(cls, data: dict, prefix: str, **extra):
     if missing:
         raise ValueError(f"{prefix}.{missing[0]}: missing key")
     for f in dataclasses.fields(cls):
-        if f.name in data and f.default is not dataclasses.MISSING and f.default is not None:
+        if f.name not in data:
+            continue
+        name, v = f"{prefix}.{f.name}", data[f.name]
+        _finite(name, v)
+        unit = f" {UNITS[name]}" if name in UNITS else ""
+        if f.type in ("float", "int") and isinstance(v, bool):
+            raise ValueError(f"{name} = {v!r}{unit}: expected a number, not a boolean")
+        if f.default is not dataclasses.MISSING and f.default is not None:
             want = type(f.default)
-            v = data[f.name]
             if want is float and isinstance(v, int) and not isinstance(v, bool):
                 data[f.name] = float(v)
             elif not isinstance(v, want) or isinstance(v, bool) != isinstance(f.default, bool):
-                raise ValueError(f"{prefix}.{f.name} = {v!r}: expected a {want.__name__}")
+                raise ValueError(f"{name} = {v!r}{unit}: expected {_KIND.get(want, 'a ' + want.__name__)}")
     return cls(**data, **extra)
+
+
+_KIND = {float: "a number", int: "a whole number", bool: "true or false", str: "a text", list: "a list",
+         dict: "a table"}
+UNITS = {"projectile.mass": "kg", "projectile.density": "kg/m^3", "projectile.diameter": "m",
+         "projectile.length": "m", "projectile.spacing": "m", "projectile.velocity": "m/s",
+         "projectile.angle_deg": "deg", "projectile.standoff": "m", "target.size": "m", "target.segment": "m",
+         "target.sensor_radius": "m", "target.joint_stiffness": "Pa/m", "target.rayleigh_alpha": "1/s",
+         "target.rayleigh_beta": "s", "time.end": "s", "time.dt": "s", "time.output_interval": "s",
+         "time.vtk_interval": "s"}
+
+
+def _finite(name, v):
+    """Every number in ``v`` (a value, a list or a table of them) finite."""
+    if isinstance(v, float) and not math.isfinite(v):
+        raise ValueError(f"{name} = {v!r}: expected a finite number")
+    if isinstance(v, (list, tuple)):
+        for x in v:
+            _finite(name, x)
+    elif isinstance(v, dict):
+        for k, x in v.items():
+            _finite(f"{name}.{k}", x)
 
 
 def _eos(data: dict, density: float):
@@ -284,7 +335,8 @@ def case_from_dict(raw: dict) -> CaseConfig:
         raise ValueError("projectile: missing section")
     sub = {k: _check_table(f"projectile.{k}", p.pop(k, {})) for k in ("eos", "strength", "numerics")}
     geo_names = {f.name for f in dataclasses.fields(BirdGeometry)}
-    allowed = geo_names | {"velocity", "angle_deg", "standoff", "aim", "eos", "strength", "numerics"}
+    allowed = geo_names | {"velocity", "angle_deg", "standoff", "aim", "allow_high_velocity", "eos", "strength",
+                           "numerics"}
     unknown = sorted(set(raw["projectile"]) - allowed)
     if unknown:
         raise ValueError(f"projectile.{unknown[0]}: unknown key (expected one of {sorted(allowed)})")

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from projectile.solver import Divergence, SPHSolver, warmup
 
-from .build import build_bird, build_target, warm_contact
+from .build import build_bird, build_target, report_fit, warm_contact
 from .config import CaseConfig
 from .finish import finish, started
 from .checkpoint import Checkpoints, check_interval, prepare_resume
@@ -103,6 +103,7 @@ def set_up(cfg: CaseConfig, raw: dict, out, snapshots=False) -> Run:
                          "(expected a step at or below it, or 0 for automatic)")
     scheme = PartitionedScheme(solver, target, cfg.contact, d0, cfg.time.dt or dt_stable, cfg.time.dt)
     state = scheme.start()
+    report_fit(p.geometry, info)
     remove_earlier_outputs(out)
     run = Run(cfg, raw, out, solver, info, d0, target, scheme, state, None, compile_s)
     write_json(out / "summary.json", started(run))

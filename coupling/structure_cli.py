@@ -54,6 +54,8 @@ def register(subparsers) -> None:
 
 def mesh_command(args) -> int:
     import meshes
+    from meshes.target import check_mesh_path
+    check_mesh_path(args.out)
     m = meshes.build(args.name, **_kv(args.set, "set"))
     meshes.write_msh(m, args.out)
     print(m.summary())

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .target import TargetMesh, gmsh_session, gmsh_to_target
+from .target import MAX_LENGTH_M, TargetMesh, gmsh_session, gmsh_to_target
 
 
 def perimeter_holes(length: float, width: float, inset: float, per_side: int | None = None,
@@ -39,15 +39,18 @@ def perimeter_holes(length: float, width: float, inset: float, per_side: int | N
 def _flat_target(name, length, width, layers, size, holes=(), hole_diameter=0.01,
                  free_span=None, gasket=0.0, supports=(), support_diameter=0.04,
                  disc=False, gauges=None, info=None) -> TargetMesh:
-    for k, v in (("length", length), ("width", width), ("size", size)):
-        if not v > 0:
+    for k, v in (("length", length), ("width", width), ("size", size), *layers):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name}.{k} = {v} m: expected a positive length")
+        if v > MAX_LENGTH_M:
+            raise ValueError(f"{name}.{k} = {v} m: expected a length in m up to {MAX_LENGTH_M:g} (mm given?)")
     if size > max(length, width):
         raise ValueError(f"{name}.size = {size} m: expected an element size in m below the "
                          f"plate's {max(length, width)} m (mm given?)")
     for lname, t in layers:
-        if not t > 0:
-            raise ValueError(f"{name}.{lname} thickness = {t} m: expected a positive value")
+        if t >= min(length, width):
+            raise ValueError(f"{name}.{lname} = {t} m: a layer thicker than the plate is wide "
+                             f"({min(length, width)} m), expected a thickness in m (mm given?)")
     if free_span is not None and (free_span[0] >= length or free_span[1] >= width):
         raise ValueError(f"{name}.free_span = {free_span} m: expected smaller than the plate")
     r_h = hole_diameter / 2

@@ -17,9 +17,12 @@ from __future__ import annotations
 import contextlib
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import meshio
 import numpy as np
+
+MAX_LENGTH_M = 20.0  # no bird-strike target dimension is larger: a larger one was given in mm
 
 # local faces of an 8-node hexahedron in Gmsh/VTK order, each ordered so that its normal
 # (p2 - p0) x (p3 - p1) points out of a positively oriented element
@@ -198,13 +201,34 @@ def to_meshio(mesh: TargetMesh) -> meshio.Mesh:
                        field_data=field_data)
 
 
+def check_mesh_path(path) -> None:
+    """A one-line error unless ``path`` can take a mesh file: a folder, an unknown suffix or an
+    unwritable place is refused; a missing parent folder is created."""
+    path = os.fspath(path)
+    suffix = "".join(Path(path).suffixes[-2:]) if path.endswith(".gz") else Path(path).suffix
+    if os.path.isdir(path):
+        raise ValueError(f"--out {path}: is a folder, expected a mesh file name (.msh keeps the groups)")
+    if suffix not in meshio.extension_to_filetypes:
+        raise ValueError(f"--out {path}: unknown mesh format {suffix or '(no suffix)'!r}, expected .msh "
+                         "(keeps the physical groups) or a meshio format such as .vtu, .vtk, .xdmf")
+    parent = Path(path).parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {path}: cannot create the folder {parent} ({exc.strerror})") from None
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"--out {path}: folder {parent} not writable, expected a writable place")
+
+
 def write_msh(mesh: TargetMesh, path: str | os.PathLike) -> None:
     """Write a TargetMesh as Gmsh ``.msh`` (format 2.2, ASCII) or any meshio format by suffix.
 
     Physical groups survive only in ``.msh``; other formats (``.vtu`` ...) carry the region
-    index as cell data for viewing.
+    index as cell data for viewing. A missing parent folder is created; a folder, an unknown
+    suffix or an unwritable place is a one-line error.
     """
     path = os.fspath(path)
+    check_mesh_path(path)
     if path.endswith(".msh"):
         meshio.write(path, to_meshio(mesh), file_format="gmsh22", binary=False)
     else:

@@ -18,13 +18,15 @@ from __future__ import annotations
 
 import math
 
-from .target import TargetMesh, gmsh_session, gmsh_to_target, merge, mirrored_z
+from .target import MAX_LENGTH_M, TargetMesh, gmsh_session, gmsh_to_target, merge, mirrored_z
 
 
 def _check_positive(**kw):
     for k, v in kw.items():
-        if not v > 0:
-            raise ValueError(f"tube.{k} = {v}: expected a positive value")
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"tube.{k} = {v} m: expected a positive length")
+        if v > MAX_LENGTH_M:
+            raise ValueError(f"tube.{k} = {v} m: expected a length in m up to {MAX_LENGTH_M:g} (mm given?)")
 
 
 def tube(length: float = 6.0, outer_diameter: float = 0.080, wall: float = 0.002,
@@ -37,9 +39,9 @@ def tube(length: float = 6.0, outer_diameter: float = 0.080, wall: float = 0.002
     ``plate_layers`` (through the plate thickness) and ``plate_radial`` (tube wall to plate rim).
     """
     _check_positive(length=length, outer_diameter=outer_diameter, wall=wall,
-                    axial_size=axial_size)
+                    axial_size=axial_size, gauge_distance=gauge_distance)
     if end_plates:
-        _check_positive(plate_thickness=plate_thickness)
+        _check_positive(plate_thickness=plate_thickness, plate_diameter=plate_diameter)
         if plate_diameter <= outer_diameter:
             raise ValueError(f"tube.plate_diameter = {plate_diameter} m: expected more than "
                              f"the tube outer diameter {outer_diameter} m")

@@ -3,8 +3,9 @@ flat-ended cylinder and sphere, on a simple cubic lattice.
 
 Mass and density are honoured exactly: every particle carries m = M / N and starts at rho0, so the
 particle volume is V_p = M / (N rho0). The shape is first fitted to the volume M / rho0
-(``fit = "length"`` keeps the diameter, which sets the steady force rho0 A u0^2, and solves for the
-length; ``fit = "scale"`` scales diameter and length together), then the lattice spacing is chosen
+(``fit = "length"``, the default, keeps the diameter, which sets the steady force rho0 A u0^2, and
+solves for the length; ``fit = "scale"`` scales diameter and length together; without ``fit`` the
+given mass must lie within 20 % of rho0 times the given shape's volume), then the lattice spacing is chosen
 so that the count is as near the request as the lattice allows, and the lattice is finally scaled
 by (V_p / dx^3)^(1/3) (within a few per cent of one) so that its number density is exactly
 rho0 / m. The effective diameter and length are reported.
@@ -20,6 +21,8 @@ import numpy as np
 
 SHAPES = ("capsule", "cylinder", "sphere")
 FITS = ("length", "scale")
+MIN_PARTICLES = 100          # about five particles across the diameter of an L/D = 2 bird
+MASS_TOLERANCE = 0.2         # given mass against rho V of the given dimensions, without ``fit``
 
 
 @dataclass(frozen=True)
@@ -32,12 +35,12 @@ class BirdGeometry:
     length: float = 0.2
     count: int = 0
     spacing: float = 0.0
-    fit: str = "length"
+    fit: str = ""
 
     def __post_init__(self):
         if self.shape not in SHAPES:
             raise ValueError(f"projectile.shape = {self.shape!r}: expected one of {list(SHAPES)}")
-        if self.fit not in FITS:
+        if self.fit not in FITS + ("",):
             raise ValueError(f"projectile.fit = {self.fit!r}: expected one of {list(FITS)}")
         for name, unit in (("mass", "kg"), ("density", "kg/m^3"), ("diameter", "m"), ("length", "m")):
             v = getattr(self, name)
@@ -45,6 +48,9 @@ class BirdGeometry:
                 raise ValueError(f"projectile.{name} = {v!r} {unit}: expected a positive value")
         if self.count < 0 or int(self.count) != self.count:
             raise ValueError(f"projectile.count = {self.count!r}: expected a positive particle count")
+        if 0 < self.count < MIN_PARTICLES:
+            raise ValueError(f"projectile.count = {self.count!r}: expected at least {MIN_PARTICLES} particles "
+                             "(about five across the bird's diameter)")
         if not (isinstance(self.spacing, (int, float)) and self.spacing >= 0):
             raise ValueError(f"projectile.spacing = {self.spacing!r} m: expected a positive spacing")
         if self.count == 0 and self.spacing <= 0:
@@ -61,6 +67,11 @@ class BirdGeometry:
             raise ValueError(f"projectile.mass = {self.mass!r} kg: with diameter {self.diameter} m and length "
                              f"{self.length} m it implies {implied:.3g} kg/m^3 against density {self.density} "
                              "kg/m^3, expected consistent SI units (kg, m, kg/m^3; grams or mm given?)")
+        off = implied / self.density - 1
+        if self.shape != "sphere" and not self.fit and abs(off) > MASS_TOLERANCE:
+            raise ValueError(f"projectile.mass = {self.mass!r} kg: {off:+.0%} off the mass of the given diameter, "
+                             f"length and density ({self.mass / (1 + off):.4g} kg), expected them within "
+                             f"{MASS_TOLERANCE:.0%} or projectile.fit = 'length' or 'scale' to say which to adjust")
         if self.shape == "capsule" and self.fit == "scale" and self.length < self.diameter:
             raise ValueError(f"projectile.length = {self.length} m: a capsule needs length >= diameter")
 
@@ -110,6 +121,15 @@ def lattice(shape, d, length, dx):
     return np.column_stack([x[keep], y[keep], z[keep]])
 
 
+def estimated_count(g: BirdGeometry) -> int:
+    """The particle count ``generate`` will make, before making it (the request, or the fitted
+    volume over the spacing cubed)."""
+    if g.count > 0:
+        return int(g.count)
+    d, length = fitted_dimensions(g)
+    return int(shape_volume(g.shape, d, length) / g.spacing ** 3)
+
+
 def generate(g: BirdGeometry):
     """Particle positions (N, 3) [m] in the local frame, and a dict of what was made."""
     d, length = fitted_dimensions(g)
@@ -127,9 +147,9 @@ def generate(g: BirdGeometry):
         dx = min((lo, hi), key=lambda s: abs(len(lattice(g.shape, d, length, s)) - g.count))
     pts = lattice(g.shape, d, length, dx)
     n = len(pts)
-    if n < 8:
-        raise ValueError(f"projectile.spacing = {dx:.4g} m: gives only {n} particles "
-                         "(expected a spacing well below the diameter)")
+    if n < MIN_PARTICLES:
+        raise ValueError(f"projectile.spacing = {dx:.4g} m: gives only {n} particles, expected a spacing "
+                         f"that gives at least {MIN_PARTICLES} (about five across the diameter)")
     m = g.mass / n
     dx_eff = (m / g.density) ** (1 / 3)
     s = dx_eff / dx

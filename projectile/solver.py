@@ -31,6 +31,14 @@ MAX_ROWS = 50_000_000  # grid rows (ny nz) of the cell list
 SKIN = 0.3             # Verlet-list skin [h]: lists hold the pairs within 2.3 h
 
 
+BYTES_PER_PARTICLE = 2000  # measured 1.2 kB (peak RSS, 2 000 against 32 000 particles), with margin
+
+
+def memory_estimate(n: int) -> float:
+    """Memory [bytes] a bird of ``n`` particles needs: state, neighbour lists, worker buffers."""
+    return float(n) * BYTES_PER_PARTICLE + 300e6  # + the interpreter, numba and the libraries
+
+
 class Divergence(RuntimeError):
     """The run produced NaN or lost particles; the state at the failure is kept by the caller."""
 

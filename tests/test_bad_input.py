@@ -1,5 +1,10 @@
-"""Bad input gives one-line errors that name the field, its unit and what was expected; a diverging
-run stops with a message and writes its last state and the history so far."""
+"""The catalogue of bad inputs: each gives a one-line error that names the field, its unit and what
+was expected, before any stepping (``test_one_line_errors``, ``test_structure_target_errors``,
+``test_mesh_command_errors``; the output folder, checkpoint and thread errors are in
+test_run_outputs.py and test_checkpoint.py); a diverging run stops with a message and writes its
+last state and the history so far."""
+import json
+
 import numpy as np
 import pytest
 
@@ -25,7 +30,32 @@ def error_of(capsys, *argv):
     (["projectile.spacing=-0.002"], "projectile.spacing = -0.002 m: expected a positive spacing"),
     (["projectile.spacing=0"], "projectile.spacing = 0.0 m: expected a positive spacing"),
     (["projectile.colour=1"], "projectile.colour: unknown key"),
-    (["time.end=abc"], "time.end = 'abc': expected a float"),
+    (["time.end=abc"], "time.end = 'abc' s: expected a number"),
+    # booleans and non-finite numbers where a number is expected
+    (["projectile.velocity=true"], "projectile.velocity = True m/s: expected a number, not a boolean"),
+    (["projectile.angle_deg=true"], "projectile.angle_deg = True deg: expected a number"),
+    (["projectile.velocity=inf"], "projectile.velocity = inf: expected a finite number"),
+    (["projectile.density=nan"], "projectile.density = nan: expected a finite number"),
+    (["time.output_interval=inf"], "time.output_interval = inf: expected a finite number"),
+    (["contact.damping=nan"], "contact.damping = nan: expected a finite number"),
+    (["projectile.count=1e9"], "projectile.count = 1000000000.0: expected a whole number"),
+    # a section replaced by a value
+    (["projectile=5"], "--set projectile = 5: projectile is a section, expected a value for one of its keys"),
+    (["projectile.eos=linear"], "--set projectile.eos = 'linear': projectile.eos is a section"),
+    (["time=5"], "--set time = 5: time is a section"),
+    # a bird too small to be a bird, or too large for the memory
+    (["projectile.count=50"], "projectile.count = 50: expected at least 100 particles"),
+    (["projectile.spacing=0.03"], "gives only"),
+    (["projectile.count=100000000"], "projectile.count = 1e+08: needs about 200.3 GB"),
+    # mass, dimensions and density that disagree, with no fit to say which to adjust
+    (["projectile.mass=0.5"], "projectile.mass = 0.5 kg: +40% off the mass of the given diameter, length and density"),
+    # a speed above the bird-strike range (km/h?)
+    (["projectile.velocity=500"], "projectile.velocity = 500 m/s: expected a positive impact speed in m/s up to 400"),
+    # the bird's footprint leaves the wall although its centre is on it
+    (["projectile.aim=[0.19, 0.0]"], "projectile.aim = [0.19, 0.0] m: the bird's footprint (diameter 0.0565 m) leaves"),
+    # rigid wall parts larger than the wall
+    (["target.segment=2"], "target.segment = 2.0 m: expected a segment no larger than the wall"),
+    (["target.sensor_radius=0.3"], "target.sensor_radius = 0.3 m: expected a sensor inside the wall"),
     (["projectile.standoff=0.0001"], "projectile.standoff = 0.0001 m: particles would start inside the target"),
     (["time.dt=1e-3"], "time.dt = 0.001 s: above the stable step"),
     (["projectile.eos.kind=ideal_gas"], "projectile.eos.kind = 'ideal_gas': expected one of"),
@@ -108,6 +138,14 @@ def test_particle_lost_to_infinity_stops_the_solver():
     (["target.bolts={k_normal=1e8}"], "target.bolts = {'k_normal': 100000000.0} N/m: expected a table with"),
     (["target.reactions.f_N={group='nut_*', direction=[0, 0, 1]}"], "target.reactions: group pattern 'nut_*' matches no group"),
     (["projectile.aim=[0.0, 0.2]"], "projectile.aim = [0.0, 0.2] m: the trajectory misses"),
+    (["target.fixed=['nope']"], "target.fixed: group 'nope' is not in mesh 'bolted_plate'"),
+    (["target.springback_face='nope'"], "target.springback_face = 'nope': mesh group 'nope'"),
+    (["target.probes.centre_displacement_m.direction=[0, 0, 0]"],
+     "target.probes.centre_displacement_m.direction = [0, 0, 0] : expected a direction [x, y, z] of non-zero length"),
+    (["target.mesh_params.length=230"], "bolted_plate.length = 230 m: expected a length in m up to 20 (mm given?)"),
+    (["target.mesh_params.size=inf"], "target.mesh_params.size = inf: expected a finite number"),
+    (["target.materials.nope={model='johnson_cook', preset='aluminium_2024_t3'}"],
+     "target.materials.nope: mesh group 'nope': not a volume"),
 ])
 def test_structure_target_errors(capsys, tmp_path, sets, expect):
     args = ["zhou2019_plate_gelatine_122ms", "--out", str(tmp_path)]
@@ -116,3 +154,35 @@ def test_structure_target_errors(capsys, tmp_path, sets, expect):
     rc, err = error_of(capsys, *args)
     assert rc == 2 and err.startswith("error: ") and "\n" not in err
     assert expect in err
+
+
+@pytest.mark.parametrize("argv,expect", [
+    (["mesh", "bolted_plate", "--out", "{tmp}"], "--out {tmp}: is a folder, expected a mesh file name"),
+    (["mesh", "bolted_plate", "--out", "{tmp}/plate.abc"], "unknown mesh format '.abc', expected .msh"),
+    (["mesh", "tube", "--out", "{tmp}/t.msh", "--set", "length=6000"],
+     "tube.length = 6000.0 m: expected a length in m up to 20 (mm given?)"),
+    (["mesh", "laminate", "--out", "{tmp}/l.msh", "--set", "glass_front=2.2"],
+     "laminate.glass_front = 2.2 m: a layer thicker than the plate is wide"),
+])
+def test_mesh_command_errors(capsys, tmp_path, argv, expect):
+    rc = cli.main([a.replace("{tmp}", str(tmp_path)) for a in argv])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err.startswith("error: ") and "\n" not in err
+    assert expect.replace("{tmp}", str(tmp_path)) in err
+
+
+def test_fit_says_how_far_the_dimension_moved(capsys, tmp_path):
+    """With ``fit`` a mismatch is allowed, and one line on stderr says what the fit did."""
+    rc, err = error_of(capsys, "zhou2019_plate_gelatine_122ms", "--out", str(tmp_path), "--set", "time.max_steps=1",
+                       "--set", "projectile.count=300", "--set", "target.mesh_params.size=0.05",
+                       "--set", "target.springback_face=''")
+    assert rc == 0
+    made = json.loads((tmp_path / "summary.json").read_text())["bird"]["length_m"]
+    line = f"projectile.fit = 'length': length 0.05 m -> {made:.4g} m ({made / 0.05 - 1:+.1%}) to carry 0.0262 kg"
+    assert line in err and made > 0.05 * 1.05            # 968 kg/m^3 against the weighed 26.2 g
+
+
+def test_high_velocity_escape(capsys, tmp_path):
+    rc, _ = error_of(capsys, CASE, "--out", str(tmp_path), "--set", "projectile.velocity=500", "--set",
+                     "projectile.allow_high_velocity=true", "--set", "projectile.count=300", "--set", "time.max_steps=2")
+    assert rc == 0
