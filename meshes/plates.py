@@ -48,9 +48,9 @@ def _flat_target(name, length, width, layers, size, holes=(), hole_diameter=0.01
         raise ValueError(f"{name}.size = {size} m: expected an element size in m below the "
                          f"plate's {max(length, width)} m (mm given?)")
     for lname, t in layers:
-        if t >= min(length, width):
-            raise ValueError(f"{name}.{lname} = {t} m: a layer thicker than the plate is wide "
-                             f"({min(length, width)} m), expected a thickness in m (mm given?)")
+        if t >= max(length, width):
+            raise ValueError(f"{name}.{lname} = {t} m: a layer thicker than the plate is long "
+                             f"({max(length, width)} m), expected a thickness in m (mm given?)")
     if free_span is not None and (free_span[0] >= length or free_span[1] >= width):
         raise ValueError(f"{name}.free_span = {free_span} m: expected smaller than the plate")
     r_h = hole_diameter / 2

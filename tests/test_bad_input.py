@@ -162,7 +162,7 @@ def test_structure_target_errors(capsys, tmp_path, sets, expect):
     (["mesh", "tube", "--out", "{tmp}/t.msh", "--set", "length=6000"],
      "tube.length = 6000.0 m: expected a length in m up to 20 (mm given?)"),
     (["mesh", "laminate", "--out", "{tmp}/l.msh", "--set", "glass_front=2.2"],
-     "laminate.glass_front = 2.2 m: a layer thicker than the plate is wide"),
+     "laminate.glass_front = 2.2 m: a layer thicker than the plate is long"),
 ])
 def test_mesh_command_errors(capsys, tmp_path, argv, expect):
     rc = cli.main([a.replace("{tmp}", str(tmp_path)) for a in argv])

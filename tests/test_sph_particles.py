@@ -22,7 +22,7 @@ def test_mass_density_and_count(shape):
 
 
 def test_fit_length_keeps_the_diameter():
-    g = BirdGeometry(mass=1.81, density=950.0, diameter=0.106, length=0.212, count=2000)
+    g = BirdGeometry(mass=1.81, density=950.0, diameter=0.106, length=0.212, count=2000, fit="length")
     _, info = generate(g)
     assert info["diameter_m"] == pytest.approx(0.106, rel=0.03)
     assert shape_volume("capsule", 0.106, info["length_m"] / info["lattice_scale"]) * 950 == pytest.approx(1.81)
