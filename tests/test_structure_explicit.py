@@ -120,13 +120,30 @@ def test_spring_supports_carry_the_load():
     assert total == pytest.approx([50.0, 0.0, -1000.0], abs=1e-6)
 
 
-def test_tie_transmits_axial_force_and_point_readouts():
+def test_tie_transmits_axial_force():
+    """The tube between its end plates, the far plate held, 1 kN pushed axially on the impact
+    face (static solve on the free DOFs): the whole load passes through both ties, so each tie's
+    reaction is the applied force (the tube pushes back on the impact plate and on the far
+    plate), and the support takes it."""
+    s = default_structure(meshes.tube(length=0.5, n_circ=8, axial_size=0.05), fixed=["end_plate_far"])
+    f = np.zeros_like(s.X)
+    face = s.surface_nodes("impact_face")
+    f[face, 2] = 1000.0 / len(face)
+    free = s.free.astype(bool)
+    u = np.zeros(f.size)
+    u[free] = sla.spsolve(s.K.tocsc()[free][:, free], f.ravel()[free])
+    s.set_state(u=u.reshape(-1, 3))
+    assert s.reaction("tube_end_impact->plate_joint_impact") == pytest.approx([0.0, 0.0, -1000.0], abs=1e-6)
+    assert s.reaction("tube_end_far->plate_joint_far") == pytest.approx([0.0, 0.0, 1000.0], abs=1e-6)
+    assert s.reaction("end_plate_far") == pytest.approx([0.0, 0.0, 1000.0], abs=1e-6)
+
+
+def test_point_readouts_of_a_uniform_strain():
     s = default_structure(meshes.tube(length=0.5, n_circ=8, axial_size=0.05))
     s.set_state(u=np.column_stack([0 * s.X[:, 0], 0 * s.X[:, 0], 1e-6 * s.X[:, 2]]))
     # uniform axial strain 1e-6 read at the gauge; displacement interpolated
     assert s.strain_at("gauge_1", (0, 0, 1)) == pytest.approx(1e-6, rel=1e-9)
     assert s.displacement_at((0.039, 0.0, 0.2))[2] == pytest.approx(2e-7, rel=1e-9)
-    assert s.reaction("tube_end_impact->plate_joint_impact").shape == (3,)
     assert np.allclose(s.x, s.X + s.u)
 
 
