@@ -12,14 +12,12 @@ from coupling.config import load_case
 from coupling.recorder import Recorder
 from coupling.run import Interrupted, resume_case, run_case
 
+from helpers import COARSE_PC_PLATE
+
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 RIGID = ("pernas2020_rigid_150ms", ["projectile.count=300", "time.output_interval=1e-5"], 4e-4, 7e-5)
-PLATE = ("cwiklak2024_pc_plate_50ms",
-         ["projectile.count=300", "projectile.mass=0.04", "projectile.diameter=0.03", "projectile.length=0.06",
-          "projectile.velocity=250", "target.mesh_params.length=0.16", "target.mesh_params.width=0.16",
-          "target.mesh_params.screws_per_side=3", "target.mesh_params.size=0.02",
-          "target.materials.plate.failure_strain=0.01", "time.output_interval=2e-6"], 8e-5, 1.7e-5)
+PLATE = ("cwiklak2024_pc_plate_50ms", COARSE_PC_PLATE + ["time.output_interval=2e-6"], 8e-5, 1.7e-5)
 TIMINGS = {"compile_time_s", "stepping_time_s", "wall_time_s", "particle_steps_per_s", "time_split_s"}
 
 

@@ -7,10 +7,9 @@ import pytest
 from coupling.config import load_case
 from coupling.run import run_case
 
-SETS = ["projectile.count=300", "projectile.mass=0.04", "projectile.diameter=0.03", "projectile.length=0.06",
-        "projectile.velocity=250", "target.mesh_params.length=0.16", "target.mesh_params.width=0.16",
-        "target.mesh_params.screws_per_side=3", "target.mesh_params.size=0.02",
-        "target.materials.plate.failure_strain=0.01", "time.end=6e-5"]
+from helpers import COARSE_PC_PLATE
+
+SETS = COARSE_PC_PLATE + ["time.end=6e-5"]
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from coupling.build import build_target
 from coupling.config import load_case
 from coupling.progress import Progress
 from coupling.recorder import Recorder
-from coupling.run import Interrupted, run_case
+from coupling.run import run_case
 from coupling.target import Target
 
 CASE = "pernas2020_rigid_150ms"

@@ -4,8 +4,7 @@ work), after-step hooks (erosion during stepping), the parents of the contact su
 two-phase predict/correct step with its trapezoidal impulse."""
 import numpy as np
 import pytest
-from test_structure_nonlinear_element import box_mesh
-from test_structure_nonlinear_plate import FIXED, quarter_disc
+from helpers import FIXED, box_mesh, quarter_disc
 
 import meshes
 from structure import Rayleigh, Structure

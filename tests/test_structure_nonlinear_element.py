@@ -6,34 +6,18 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from meshes.target import HEX_FACES, TargetMesh
 from structure.johnson_cook import JohnsonCook
 from structure.large_deformation import build
 from structure.mooney_rivlin import MooneyRivlin
 from structure.polycarbonate import PlasticKinematic
 from structure.prony import Prony
 
+from helpers import box_mesh
+
 L = (1e-2, 2e-2, 3e-2)
 
 
 pytestmark = pytest.mark.usefixtures("one_thread")
-
-
-def box_mesh(nx, ny, nz, lx, ly, lz):
-    """Structured box [0, lx] x [0, ly] x [0, lz], Gmsh hex order, faces x0 x1 y0 y1 z0 z1."""
-    xs, ys, zs = (np.linspace(0, ln, n + 1) for n, ln in ((nx, lx), (ny, ly), (nz, lz)))
-    P = np.array([(x, y, z) for z in zs for y in ys for x in xs])
-    idx = lambda i, j, k: (k * (ny + 1) + j) * (nx + 1) + i
-    H = np.array([[idx(i, j, k), idx(i + 1, j, k), idx(i + 1, j + 1, k), idx(i, j + 1, k),
-                   idx(i, j, k + 1), idx(i + 1, j, k + 1), idx(i + 1, j + 1, k + 1),
-                   idx(i, j + 1, k + 1)]
-                  for k in range(nz) for j in range(ny) for i in range(nx)])
-    faces = H[:, HEX_FACES].reshape(-1, 4)
-    surf = {}
-    for nm, ax, val in (("x0", 0, 0), ("x1", 0, lx), ("y0", 1, 0), ("y1", 1, ly),
-                        ("z0", 2, 0), ("z1", 2, lz)):
-        surf[nm] = faces[np.all(np.abs(P[faces][:, :, ax] - val) < 1e-9 * lx, axis=1)]
-    return TargetMesh("box", P, H, {"solid": np.arange(len(H))}, surf)
 
 
 MATERIALS = {

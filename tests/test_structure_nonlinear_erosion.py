@@ -3,7 +3,7 @@ mass from the dynamics and its faces from the contact surface; the kinetic energ
 is booked as an erosion loss; a polycarbonate bar torn apart keeps its energy balance."""
 import numpy as np
 import pytest
-from test_structure_nonlinear_element import box_mesh
+from helpers import box_mesh
 
 from structure.erosion import Erosion
 from structure.large_deformation import build

@@ -11,62 +11,18 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spl
 from scipy.integrate import solve_bvp
-from scipy.spatial import cKDTree
 
-from meshes.target import HEX_FACES, TargetMesh
-from structure.boundary import Fixed
 from structure.explicit import Structure
 from structure.johnson_cook import JohnsonCook
 from structure.large_deformation import build
 from structure.linear_elastic import ElasticMaterial
 from structure.springback import face_load, relax, residual_deflection_lines, springback
 
+from helpers import FIXED, quarter_disc
+
 A_R, H = 0.05, 2.5e-3
 V0 = 180.0
-FIXED = [Fixed("clamped"), Fixed("sym_x", "x"), Fixed("sym_y", "y")]
-
-
 pytestmark = pytest.mark.usefixtures("one_thread")
-
-
-def quarter_disc(R, h, n=3, core=0.55):
-    """Quarter disc x, y >= 0, r <= R, z in [0, h]: O-grid of three n x n blocks, 1 layer."""
-    s, t = core * R, np.linspace(0, 1, n + 1)
-    blocks = [np.array([[(s * a, s * b) for a in t] for b in t])]
-    for inner, th in (((lambda a: (s, s * a)), lambda a: a * np.pi / 4),
-                      ((lambda a: (s * (1 - a), s)), lambda a: np.pi / 4 + a * np.pi / 4)):
-        blocks.append(np.array([[(1 - b) * np.array(inner(a))
-                                 + b * R * np.array([np.cos(th(a)), np.sin(th(a))])
-                                 for a in t] for b in t]))
-    pts, quads = [], []
-    for blk in blocks:
-        off = len(pts)
-        pts.extend(blk.reshape(-1, 2))
-        quads += [[off + j * (n + 1) + i, off + j * (n + 1) + i + 1,
-                   off + (j + 1) * (n + 1) + i + 1, off + (j + 1) * (n + 1) + i]
-                  for j in range(n) for i in range(n)]
-    pts = np.array(pts)
-    rep = np.arange(len(pts))
-    for a, b in sorted(cKDTree(pts).query_pairs(1e-9 * R)):
-        rep[max(a, b)] = min(rep[a], rep[b])
-    uniq, inv = np.unique(rep, return_inverse=True)
-    p2, q = pts[uniq], inv[np.array(quads)]
-    c = p2[q]
-    d1, d2 = c[:, 2] - c[:, 0], c[:, 3] - c[:, 1]
-    neg = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0] < 0
-    q[neg] = q[neg][:, ::-1]
-    P = np.vstack([np.column_stack([p2, np.full(len(p2), z)]) for z in (0.0, h)])
-    Hx = np.hstack([q, q + len(p2)])
-    faces = Hx[:, HEX_FACES].reshape(-1, 4)
-    F = P[faces]
-    tol = 1e-9 * R
-    def on(cond):
-        return faces[np.all(cond, axis=1)]
-    surf = {"clamped": on(np.abs(np.hypot(F[..., 0], F[..., 1]) - R) < 1e-6 * R),
-            "sym_x": on(np.abs(F[..., 0]) < tol), "sym_y": on(np.abs(F[..., 1]) < tol),
-            "impact_face": on(np.abs(F[..., 2] - h) < tol),
-            "back_face": on(np.abs(F[..., 2]) < tol)}
-    return TargetMesh("quarter_disc", P, Hx, {"plate": np.arange(len(Hx))}, surf)
 
 
 def von_karman_centre_deflection(Q, nu, steps=3):
