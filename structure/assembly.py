@@ -18,11 +18,11 @@ from scipy.spatial import cKDTree
 from skfem import Basis, BilinearForm, ElementHex1, ElementHex2, ElementVector, MeshHex, asm
 from skfem.models.elasticity import lame_parameters, linear_elasticity
 
+from meshes.target import HEX_FACES  # the hexahedron's faces in the mesh's (Gmsh/VTK) vertex order
+
 # TargetMesh (Gmsh/VTK) vertex order -> scikit-fem MeshHex1 order
 GMSH_TO_SKFEM = [0, 4, 3, 1, 7, 5, 2, 6]
 ELEMENTS = {"hex1": (ElementHex1, 2), "hex2": (ElementHex2, 4)}
-HEX_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4],
-                      [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
 
 
 @BilinearForm
