@@ -5,6 +5,7 @@
                    [--checkpoint-interval S]
     birdstrike resume DIR [--set time.end=T] [--checkpoint-interval S]
     birdstrike report RUN_DIR [--out DIR]
+    birdstrike validate [--quick | --full] [--out DIR] [--json] [--only NAME ...]
     birdstrike mesh NAME --out FILE.msh [--set key=value ...]
     birdstrike modal [TARGET|FILE.msh] [--json] [--update] [--vtu DIR] [--png DIR]
 """
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from projectile.solver import Divergence
 
-from . import structure_cli, threads
+from . import structure_cli, threads, validate
 from .config import builtin_cases, load_case
 from .report import register as register_report
 from .report import write_report
@@ -95,6 +96,7 @@ def parser():
     r.set_defaults(func=_resume)
     structure_cli.register(sub)
     register_report(sub)
+    validate.register(sub)
     return p
 
 

@@ -31,7 +31,8 @@ class Measurement:
     or a summary key; ``value`` in ``unit`` (SI)."""
     case: str
     quantity: str
-    reading: str            # "first_peak" (largest |value| within ``window_s`` of first contact),
+    reading: str            # "first_peak" (largest |value| within ``window_s`` of first contact:
+                            # a window that closes before the first reflection arrives),
                             # "peak" (largest |value|), "summary" (a summary key), "time_of_peak"
     value: float | bool
     unit: str
@@ -45,7 +46,7 @@ MEASUREMENTS = (
     Measurement("pernas2020_tube_120ms", "strain_gauge_350mm", "first_peak", 700e-6, "strain",
                 "[Pernas2020] Fig. 8", 0.2,
                 "read off the plot of three shots ('about 700 microstrain'), shot-to-shot scatter",
-                window_s=1e-3),
+                window_s=2e-3),  # the first peak: the largest strain before the far-end echo (2.2 ms)
     Measurement("zhou2019_laminate_gelatine_128ms", "centre_displacement_m", "peak", 3.0e-3, "m",
                 "[Zhou2019] Fig. 19b", 0.2, "read off the DIC plot ('about 3 mm')"),
     Measurement("cwiklak2024_pc_plate_50ms", "punctured", "summary", True, "",
