@@ -128,11 +128,11 @@ def write_lines(path: Path, lines):
             writer.writerows([[k, f"{a:.9g}", f"{b:.9g}"] for a, b in zip(sv, wv)])
 
 
-def output_folder(out) -> Path:
-    """The run's output folder, created if new; a one-line error when it cannot hold a run."""
+def output_folder(out, holds: str = "the run's outputs") -> Path:
+    """An output folder, created if new; a one-line error when it cannot be written."""
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out}: is a file, expected a folder for the run's outputs")
+        raise ValueError(f"--out {out}: is a file, expected a folder for {holds}")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import html
 import json
 import math
-import os
 import subprocess
 import time
 from pathlib import Path
@@ -24,6 +23,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import EngFormatter, FuncFormatter, PercentFormatter
 
 from . import render
+from .outputs import output_folder
 from .reference import for_case
 
 UNITS = (("_per_s", "1/s"), ("_kg_m3", "kg/m³"), ("_J_kg", "J/kg"), ("_m_s", "m/s"), ("_Ns", "N s"),
@@ -56,19 +56,6 @@ def load_run(run_dir: Path) -> tuple[dict, pd.DataFrame]:
     except (ValueError, pd.errors.ParserError) as exc:
         raise ValueError(f"RUN_DIR {run_dir}: unreadable summary.json or history.csv ({exc}), {NOT_A_RUN}") from None
     return summary, history
-
-
-def report_folder(out: Path) -> Path:
-    """The report's folder, created if new; a one-line error when it cannot be written."""
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out}: is a file, expected a folder for the report")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"--out {out}: cannot create the folder ({exc.strerror}), expected a writable path") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise ValueError(f"--out {out}: not writable, expected a folder this user can write to")
-    return out
 
 
 def git_commit() -> str:
@@ -371,7 +358,7 @@ def write_report(run_dir, out=None) -> Path:
     run_dir = Path(run_dir)
     summary, history = load_run(run_dir)
     frames, view = render.report_frames(run_dir, summary)
-    out = report_folder(Path(out) if out is not None else run_dir / "report")
+    out = output_folder(Path(out) if out is not None else run_dir / "report", "the report")
     shots = render.render_frames(frames, view, out / "frames")
     gif = render.write_animation([img for _, img in shots], out / "frames" / "animation.gif")
     plot_list = plots(history, summary, out / "plots")

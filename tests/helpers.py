@@ -72,3 +72,19 @@ def quarter_disc(R, h, n=3, core=0.55):
             "impact_face": on(np.abs(F[..., 2] - h) < tol),
             "back_face": on(np.abs(F[..., 2]) < tol)}
     return TargetMesh("quarter_disc", P, Hx, {"plate": np.arange(len(Hx))}, surf)
+
+
+def signal_at_step(monkeypatch, step, sig):
+    """Make the run send itself ``sig`` at the end of step ``step`` (after its outputs are due)."""
+    import signal
+
+    from coupling.recorder import Recorder
+    after_step = Recorder.after_step
+
+    def send(self, s):
+        after_step(self, s)
+        if self.solver.state.step == step:
+            signal.raise_signal(sig)
+
+    monkeypatch.setattr(Recorder, "after_step", send)
+    return after_step

@@ -12,7 +12,7 @@ from coupling.config import load_case
 from coupling.recorder import Recorder
 from coupling.run import Interrupted, resume_case, run_case
 
-from helpers import COARSE_PC_PLATE
+from helpers import COARSE_PC_PLATE, signal_at_step
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
@@ -44,14 +44,7 @@ def test_interrupted_run_resumes_from_its_last_step(tmp_path, monkeypatch):
     case, sets, t_end, _ = RIGID
     cfg, raw = load_case(case, sets + [f"time.end={t_end}"])
     whole = run_case(cfg, raw, tmp_path / "whole", progress=False)
-    after_step = Recorder.after_step
-
-    def interrupt_at_step_77(self, s):
-        after_step(self, s)
-        if self.solver.state.step == 77:
-            signal.raise_signal(signal.SIGTERM)
-
-    monkeypatch.setattr(Recorder, "after_step", interrupt_at_step_77)
+    after_step = signal_at_step(monkeypatch, 77, signal.SIGTERM)
     with pytest.raises(Interrupted, match="resume with: birdstrike resume"):
         run_case(cfg, raw, tmp_path / "cut", progress=False, checkpoint_interval=1.0)   # due only at a stop
     monkeypatch.setattr(Recorder, "after_step", after_step)

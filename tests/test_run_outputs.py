@@ -21,6 +21,8 @@ from coupling.recorder import Recorder
 from coupling.run import run_case
 from coupling.target import Target
 
+from helpers import signal_at_step
+
 CASE = "pernas2020_rigid_150ms"
 TINY = ["projectile.count=300", "time.end=2e-4", "time.output_interval=1e-5"]
 
@@ -55,14 +57,7 @@ def test_summary_says_running_and_earlier_outputs_go(tmp_path, monkeypatch, caps
 
 
 def test_sigint_stops_at_the_end_of_a_step(tmp_path, monkeypatch, capsys):
-    after_step = Recorder.after_step
-
-    def interrupt_at_step_30(self, s):
-        after_step(self, s)
-        if self.solver.state.step == 30:
-            signal.raise_signal(signal.SIGINT)
-
-    monkeypatch.setattr(Recorder, "after_step", interrupt_at_step_30)
+    signal_at_step(monkeypatch, 30, signal.SIGINT)
     rc = cli.main(["run", CASE, "--out", str(tmp_path), "--quiet", *sum((["--set", s] for s in TINY), [])])
     err = capsys.readouterr().err.strip()
     assert rc == 130 and err.startswith("interrupted: stopped by SIGINT") and "\n" not in err
