@@ -6,6 +6,8 @@
     birdstrike resume DIR [--set time.end=T] [--checkpoint-interval S]
     birdstrike report RUN_DIR [--out DIR]
     birdstrike validate [--quick | --full] [--out DIR] [--json] [--only NAME ...]
+    birdstrike sweep CASE --vary KEY=START:STOP:N ... | --samples N --dist KEY=... --out DIR
+    birdstrike threshold CASE --vary KEY=LO:HI --until CRITERION [--tol T] --out DIR
     birdstrike mesh NAME --out FILE.msh [--set key=value ...]
     birdstrike modal [TARGET|FILE.msh] [--json] [--update] [--vtu DIR] [--png DIR]
 """
@@ -17,7 +19,7 @@ from pathlib import Path
 
 from projectile.solver import Divergence
 
-from . import structure_cli, threads, validate
+from . import structure_cli, sweep, threads, threshold, validate
 from .config import builtin_cases, load_case
 from .report import register as register_report
 from .report import write_report
@@ -97,6 +99,8 @@ def parser():
     structure_cli.register(sub)
     register_report(sub)
     validate.register(sub)
+    sweep.register(sub)
+    threshold.register(sub)
     return p
 
 
