@@ -78,3 +78,12 @@ def test_modal_update_default_resolution(capsys):
     assert run(["modal", "--update", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert all(abs(r["error"]) < 0.03 for r in out["updated"]["modes"])
+
+
+def test_model_updating_predicts_a_mode_it_was_not_fitted_on():
+    """Fitted on the measured modes 1-5 only, the updated tube predicts the measured sixth
+    mode (2020 Hz, [Pernas2020]) within 3 % (the band of the fitted ones)."""
+    from coupling.validation_rows import modal_frequencies
+    f = modal_frequencies({"n_circ": 8, "axial_size": 0.2, "plate_radial": 2})
+    assert f["updated_hz"][5] == pytest.approx(f["measured_hz"][5], rel=0.03)
+    assert f["nominal_hz"][5] != pytest.approx(f["measured_hz"][5], rel=0.03)   # updating did it
