@@ -21,27 +21,13 @@ from projectile.particles import BirdGeometry
 from projectile.solver import Numerics
 from projectile.strength import STRENGTH_KINDS
 
+from .checks import build, check, check_direction, check_table, is_number
+
 CASES_DIR = Path(__file__).parent / "cases"
 EOS_CHOICES = sorted(EOS_KINDS) + ["linear", "cubic"]
 
 
 MAX_VELOCITY = 400.0  # m/s: above the bird-strike range (certification 50-180 m/s, gas guns to 300 m/s)
-
-
-def _check(name, ok, value, unit, what):
-    if not ok:
-        raise ValueError(f"{name} = {value!r} {unit}: expected {what}")
-
-
-def _number(v) -> bool:
-    """A finite int or float, not a boolean."""
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _direction(name, v):
-    """A direction [x, y, z] of non-zero length."""
-    ok = isinstance(v, (list, tuple)) and len(v) == 3 and all(_number(a) for a in v) and any(a != 0 for a in v)
-    _check(name, ok, v, "", "a direction [x, y, z] of non-zero length")
 
 
 @dataclass(frozen=True)
@@ -61,15 +47,15 @@ class ProjectileConfig:
 
     def __post_init__(self):
         top = math.inf if self.allow_high_velocity else MAX_VELOCITY
-        _check("projectile.velocity", _number(self.velocity) and 0 < self.velocity <= top, self.velocity, "m/s",
+        check("projectile.velocity", is_number(self.velocity) and 0 < self.velocity <= top, self.velocity, "m/s",
                f"a positive impact speed in m/s up to {MAX_VELOCITY:g} (bird strike: 50-300 m/s; km/h or mm/s "
                "given?), or projectile.allow_high_velocity = true for a faster one")
-        _check("projectile.aim", len(self.aim) == 2 and all(isinstance(a, (int, float)) for a in self.aim),
+        check("projectile.aim", len(self.aim) == 2 and all(isinstance(a, (int, float)) for a in self.aim),
                self.aim, "m", "[a, b], the aim point's offset from the target's impact point along its "
                "tangent and the second in-plane axis")
-        _check("projectile.angle_deg", 0 < self.angle_deg <= 90, self.angle_deg, "deg",
+        check("projectile.angle_deg", 0 < self.angle_deg <= 90, self.angle_deg, "deg",
                "an angle between trajectory and target in (0, 90]")
-        _check("projectile.standoff", self.standoff >= 0, self.standoff, "m", "a distance >= 0")
+        check("projectile.standoff", self.standoff >= 0, self.standoff, "m", "a distance >= 0")
 
 
 @dataclass(frozen=True)
@@ -128,48 +114,48 @@ class TargetConfig:
     mass_scaling_columns: str = "flat"
 
     def __post_init__(self):
-        _check("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",
+        check("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",
                "'rigid_wall' or 'structure'")
         if self.kind == "rigid_wall":
             for name in ("size", "segment", "sensor_radius"):
                 v = getattr(self, name)
-                _check(f"target.{name}", v > 0, v, "m", "a positive length")
-            _check("target.segment", self.segment <= self.size, self.segment, "m",
+                check(f"target.{name}", v > 0, v, "m", "a positive length")
+            check("target.segment", self.segment <= self.size, self.segment, "m",
                    f"a segment no larger than the wall (target.size = {self.size} m)")
-            _check("target.sensor_radius", self.sensor_radius <= self.size / 2, self.sensor_radius, "m",
+            check("target.sensor_radius", self.sensor_radius <= self.size / 2, self.sensor_radius, "m",
                    f"a sensor inside the wall (radius up to target.size / 2 = {self.size / 2} m)")
         else:
-            _check("target.mesh", bool(self.mesh), self.mesh, "", "a built-in target name or a .msh path")
+            check("target.mesh", bool(self.mesh), self.mesh, "", "a built-in target name or a .msh path")
             for name, unit in (("joint_stiffness", "Pa/m"), ("rayleigh_alpha", "1/s"), ("rayleigh_beta", "s")):
                 v = getattr(self, name)
-                _check(f"target.{name}", v >= 0, v, unit, "a value >= 0")
-            _check("target.mass_scaling", self.mass_scaling >= 0, self.mass_scaling, "(dimensionless)",
+                check(f"target.{name}", v >= 0, v, unit, "a value >= 0")
+            check("target.mass_scaling", self.mass_scaling >= 0, self.mass_scaling, "(dimensionless)",
                    "a value >= 0 (0: off)")
-            _check("target.mass_scaling_columns", self.mass_scaling_columns in ("flat", "radial"),
+            check("target.mass_scaling_columns", self.mass_scaling_columns in ("flat", "radial"),
                    self.mass_scaling_columns, "", "'flat' or 'radial'")
             if self.bolts:
                 ok = set(self.bolts) == {"k_normal", "k_shear"} and all(
                     isinstance(v, (int, float)) and v >= 0 for v in self.bolts.values())
-                _check("target.bolts", ok, self.bolts, "N/m", "a table with k_normal and k_shear >= 0")
+                check("target.bolts", ok, self.bolts, "N/m", "a table with k_normal and k_shear >= 0")
             for f in self.fixed:
                 ok = isinstance(f, str) or (isinstance(f, dict) and set(f) <= {"group", "components"}
                                             and "group" in f)
-                _check("target.fixed", ok, f, "", "a group name or a table {group, components}")
+                check("target.fixed", ok, f, "", "a group name or a table {group, components}")
             for table, key in (("strain_gauges", "at"), ("probes", "at"), ("reactions", "group")):
                 for col, spec in getattr(self, table).items():
                     ok = isinstance(spec, dict) and set(spec) == {key, "direction"}
-                    _check(f"target.{table}.{col}", ok, spec, "", f"a table with {key} and direction = [x, y, z]")
-                    _direction(f"target.{table}.{col}.direction", spec["direction"])
-            _direction("target.springback_direction", self.springback_direction)
-            _direction("target.mass_scaling_axis", self.mass_scaling_axis)
+                    check(f"target.{table}.{col}", ok, spec, "", f"a table with {key} and direction = [x, y, z]")
+                    check_direction(f"target.{table}.{col}.direction", spec["direction"])
+            check_direction("target.springback_direction", self.springback_direction)
+            check_direction("target.mass_scaling_axis", self.mass_scaling_axis)
             for name, spec in self.fields.items():
                 ok = (isinstance(spec, dict) and set(spec) == {"group", "x", "y", "direction", "interval"}
                       and spec["interval"] > 0)
-                _check(f"target.fields.{name}", ok, spec, "",
+                check(f"target.fields.{name}", ok, spec, "",
                        "a table with group, x = [min, max], y = [min, max] [m], direction and interval > 0 [s]")
             for col, spec in self.gauge_forces.items():
                 ok = isinstance(spec, dict) and set(spec) == {"gauge", "factor"} and spec["gauge"] in self.strain_gauges
-                _check(f"target.gauge_forces.{col}", ok, spec, "",
+                check(f"target.gauge_forces.{col}", ok, spec, "",
                        "a table with gauge = a strain_gauges column and factor = E A [N]")
 
 
@@ -182,10 +168,10 @@ class ContactConfig:
     damping: float = 0.2
 
     def __post_init__(self):
-        _check("contact.thickness", 0 < self.thickness <= 2, self.thickness, "(spacings)", "a value in (0, 2]")
-        _check("contact.penalty", 0 < self.penalty <= 0.5, self.penalty, "(dimensionless)",
+        check("contact.thickness", 0 < self.thickness <= 2, self.thickness, "(spacings)", "a value in (0, 2]")
+        check("contact.penalty", 0 < self.penalty <= 0.5, self.penalty, "(dimensionless)",
                "a value in (0, 0.5] (stability of the penalty spring)")
-        _check("contact.damping", 0 <= self.damping <= 1, self.damping, "(fraction of critical)",
+        check("contact.damping", 0 <= self.damping <= 1, self.damping, "(fraction of critical)",
                "a value in [0, 1]")
 
 
@@ -200,15 +186,15 @@ class TimeConfig:
     vtk_interval: float = 0.0
 
     def __post_init__(self):
-        _check("time.end", self.end > 0, self.end, "s", "a positive end time")
-        _check("time.dt", self.dt >= 0, self.dt, "s", "a step >= 0 (0: automatic)")
-        _check("time.max_steps", self.max_steps >= 0 and int(self.max_steps) == self.max_steps,
+        check("time.end", self.end > 0, self.end, "s", "a positive end time")
+        check("time.dt", self.dt >= 0, self.dt, "s", "a step >= 0 (0: automatic)")
+        check("time.max_steps", self.max_steps >= 0 and int(self.max_steps) == self.max_steps,
                self.max_steps, "", "a whole number >= 0")
-        _check("time.end", self.end <= 1.0, self.end, "s", "an end time in s up to 1 (an impact lasts "
+        check("time.end", self.end <= 1.0, self.end, "s", "an end time in s up to 1 (an impact lasts "
                "milliseconds; ms given?)")
-        _check("time.output_interval", 0 < self.output_interval <= self.end, self.output_interval, "s",
+        check("time.output_interval", 0 < self.output_interval <= self.end, self.output_interval, "s",
                "a positive interval up to time.end")
-        _check("time.vtk_interval", self.vtk_interval >= 0, self.vtk_interval, "s", "an interval >= 0")
+        check("time.vtk_interval", self.vtk_interval >= 0, self.vtk_interval, "s", "an interval >= 0")
 
 
 @dataclass(frozen=True)
@@ -226,8 +212,8 @@ class ReportConfig:
             v = getattr(self, name)
             ok = v == [] or (len(v) == 3 and all(isinstance(a, (int, float)) and not isinstance(a, bool)
                                                  and math.isfinite(a) for a in v))
-            _check(f"report.{name}", ok, v, "m" if name != "camera_up" else "", "[x, y, z] (or [] for automatic)")
-        _check("report.frames", 6 <= self.frames <= 100, self.frames, "", "a number of frames in [6, 100]")
+            check(f"report.{name}", ok, v, "m" if name != "camera_up" else "", "[x, y, z] (or [] for automatic)")
+        check("report.frames", 6 <= self.frames <= 100, self.frames, "", "a number of frames in [6, 100]")
 
 
 @dataclass(frozen=True)
@@ -243,54 +229,6 @@ class CaseConfig:
 
 
 # ---------------------------------------------------------------------------------------------
-def _build(cls, data: dict, prefix: str, **extra):
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise ValueError(f"{prefix}.{unknown[0]}: unknown key (expected one of {sorted(names - set(extra))})")
-    missing = [f.name for f in dataclasses.fields(cls) if f.name not in data and f.name not in extra
-               and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
-    if missing:
-        raise ValueError(f"{prefix}.{missing[0]}: missing key")
-    for f in dataclasses.fields(cls):
-        if f.name not in data:
-            continue
-        name, v = f"{prefix}.{f.name}", data[f.name]
-        _finite(name, v)
-        unit = f" {UNITS[name]}" if name in UNITS else ""
-        if f.type in ("float", "int") and isinstance(v, bool):
-            raise ValueError(f"{name} = {v!r}{unit}: expected a number, not a boolean")
-        if f.default is not dataclasses.MISSING and f.default is not None:
-            want = type(f.default)
-            if want is float and isinstance(v, int) and not isinstance(v, bool):
-                data[f.name] = float(v)
-            elif not isinstance(v, want) or isinstance(v, bool) != isinstance(f.default, bool):
-                raise ValueError(f"{name} = {v!r}{unit}: expected {_KIND.get(want, 'a ' + want.__name__)}")
-    return cls(**data, **extra)
-
-
-_KIND = {float: "a number", int: "a whole number", bool: "true or false", str: "a text", list: "a list",
-         dict: "a table"}
-UNITS = {"projectile.mass": "kg", "projectile.density": "kg/m^3", "projectile.diameter": "m",
-         "projectile.length": "m", "projectile.spacing": "m", "projectile.velocity": "m/s",
-         "projectile.angle_deg": "deg", "projectile.standoff": "m", "target.size": "m", "target.segment": "m",
-         "target.sensor_radius": "m", "target.joint_stiffness": "Pa/m", "target.rayleigh_alpha": "1/s",
-         "target.rayleigh_beta": "s", "time.end": "s", "time.dt": "s", "time.output_interval": "s",
-         "time.vtk_interval": "s"}
-
-
-def _finite(name, v):
-    """Every number in ``v`` (a value, a list or a table of them) finite."""
-    if isinstance(v, float) and not math.isfinite(v):
-        raise ValueError(f"{name} = {v!r}: expected a finite number")
-    if isinstance(v, (list, tuple)):
-        for x in v:
-            _finite(name, x)
-    elif isinstance(v, dict):
-        for k, x in v.items():
-            _finite(f"{name}.{k}", x)
-
-
 def _eos(data: dict, density: float):
     data = dict(data)
     kind = data.pop("kind", None)
@@ -298,14 +236,14 @@ def _eos(data: dict, density: float):
         raise ValueError(f"projectile.eos.kind = {kind!r}: expected one of {EOS_CHOICES}")
     data.setdefault("rho0", density)
     if kind == "linear":
-        return _build(Polynomial, data, "projectile.eos")
+        return build(Polynomial, data, "projectile.eos")
     if kind == "cubic":
         rest = set(data) - {"rho0", "c0", "k"}
         if rest or "c0" not in data or "k" not in data:
             raise ValueError("projectile.eos: kind 'cubic' takes exactly rho0 [kg/m^3], c0 [m/s] and k [-]"
                              f" (got {sorted(data)})")
         return Polynomial.cubic_from_usup(float(data["rho0"]), float(data["c0"]), float(data["k"]))
-    return _build(EOS_KINDS[kind], data, "projectile.eos")
+    return build(EOS_KINDS[kind], data, "projectile.eos")
 
 
 def _strength(data: dict):
@@ -313,13 +251,7 @@ def _strength(data: dict):
     kind = data.pop("kind", "none")
     if kind not in STRENGTH_KINDS:
         raise ValueError(f"projectile.strength.kind = {kind!r}: expected one of {sorted(STRENGTH_KINDS)}")
-    return _build(STRENGTH_KINDS[kind], data, "projectile.strength")
-
-
-def _check_table(name, value):
-    if not isinstance(value, dict):
-        raise ValueError(f"{name} = {value!r}: a section, expected a table of its keys (e.g. --set {name}.<key>=...)")
-    return value
+    return build(STRENGTH_KINDS[kind], data, "projectile.strength")
 
 
 def case_from_dict(raw: dict) -> CaseConfig:
@@ -328,12 +260,12 @@ def case_from_dict(raw: dict) -> CaseConfig:
     for k in raw:
         if k not in top:
             raise ValueError(f"{k}: unknown section (expected one of {sorted(top)})")
-        _check_table(k, raw[k])
+        check_table(k, raw[k])
     case = raw.get("case", {})
     p = dict(raw.get("projectile", {}))
     if not p:
         raise ValueError("projectile: missing section")
-    sub = {k: _check_table(f"projectile.{k}", p.pop(k, {})) for k in ("eos", "strength", "numerics")}
+    sub = {k: check_table(f"projectile.{k}", p.pop(k, {})) for k in ("eos", "strength", "numerics")}
     geo_names = {f.name for f in dataclasses.fields(BirdGeometry)}
     allowed = geo_names | {"velocity", "angle_deg", "standoff", "aim", "allow_high_velocity", "eos", "strength",
                            "numerics"}
@@ -341,20 +273,20 @@ def case_from_dict(raw: dict) -> CaseConfig:
     if unknown:
         raise ValueError(f"projectile.{unknown[0]}: unknown key (expected one of {sorted(allowed)})")
     geo = {k: p.pop(k) for k in list(p) if k in geo_names}
-    geometry = _build(BirdGeometry, geo, "projectile")
+    geometry = build(BirdGeometry, geo, "projectile")
     eos = _eos(sub["eos"], geometry.density)
-    proj = _build(ProjectileConfig, p, "projectile", geometry=geometry, eos=eos,
-                  strength=_strength(sub["strength"]), numerics=_build(Numerics, sub["numerics"],
+    proj = build(ProjectileConfig, p, "projectile", geometry=geometry, eos=eos,
+                  strength=_strength(sub["strength"]), numerics=build(Numerics, sub["numerics"],
                                                                         "projectile.numerics"))
     unknown = sorted(set(case) - {"name", "study", "description"})
     if unknown:
         raise ValueError(f"case.{unknown[0]}: unknown key (expected name, study, description)")
     return CaseConfig(name=case.get("name", "case"), study=case.get("study", ""),
                       description=case.get("description", ""), projectile=proj,
-                      target=_build(TargetConfig, raw.get("target", {}), "target"),
-                      contact=_build(ContactConfig, raw.get("contact", {}), "contact"),
-                      time=_build(TimeConfig, raw.get("time", {}), "time"),
-                      report=_build(ReportConfig, raw.get("report", {}), "report"))
+                      target=build(TargetConfig, raw.get("target", {}), "target"),
+                      contact=build(ContactConfig, raw.get("contact", {}), "contact"),
+                      time=build(TimeConfig, raw.get("time", {}), "time"),
+                      report=build(ReportConfig, raw.get("report", {}), "report"))
 
 
 def builtin_cases():
