@@ -1,21 +1,35 @@
-"""Penalty contact of SPH particles against a target surface of triangles (node-to-surface).
+"""Penalty contact of SPH particles against a target surface of element faces (node-to-surface).
 
-A particle i at x_i meets triangle T (nodes a, b, c, outward unit normal n) at its closest point
-q = la a + lb b + lc c (Ericson 2005, Real-Time Collision Detection, 5.1.5). With the signed gap
-g = (x_i - q) . n and the contact thickness d0 (about half a particle spacing), the contact is active
-for -depth < g < d0 and pushes along the face normal
+Gap. The faces are split into triangles to find, for a particle i at x_i, the triangle whose closest
+point (Ericson 2005, Real-Time Collision Detection, 5.1.5) is nearest; that point's face coordinates
+(xi, eta) give the face's own point x_f = sum_a N_a(xi, eta) x_a (the same point on a flat face).
+The gap is g = (x_i - x_f) . n with the triangle's normal n where the point lies inside it; on an
+edge or vertex g = +-|e| along the true separation e = x_i - x_f, signed by the angle-weighted
+pseudo-normal there (Baerentzen & Aanaes 2005, IEEE TVCG 11(3) 243) and positive on a free rim (an
+edge of one face: the impact face's free edge, an eroded hole's rim). So a flat surface of many
+faces stays one plane (either face of an edge gives the same point, gap and direction), and a
+particle beside a rim face, behind its extended plane, is pushed only within d0 of the rim, away
+from it. With the contact thickness d0 (about half a particle spacing) the contact is active for
+-depth < g < d0 and pushes along u (n inside a triangle, +-e/|e| on an edge or vertex):
 
-    f_i = max(k_i (d0 - g) - c_i (v_i - v_q) . n, 0) n,   k_i = kappa m_i / dt_ref^2,
+    f_i = max(k_i (d0 - g) - c_i (v_i - v_f) . u, 0) u,   k_i = kappa m_i / dt_ref^2,
     c_i = 2 zeta sqrt(k_i m_i),
 
 the penalty stiffness scaled to the particle mass and the step (as LS-DYNA's soft constraint), so
 that the contact oscillator stays well inside the stability limit (omega dt = sqrt(kappa)), with a
 normal viscous damper of ``zeta`` of critical (LS-DYNA's VDC) that takes out the spurious rebound
-of the penalty spring and never pulls (the normal force is clipped at zero). Each
-particle takes its force from the nearest admissible face only, so a flat surface split into many
-faces acts as one plane. The reaction goes to the face nodes with the barycentric weights,
--la f_i, -lb f_i, -lc f_i: the forces on particles and on nodes are equal and opposite to rounding.
-Frictionless: no tangential force. Quads are split into two triangles by ``triangulate``.
+of the penalty spring and never pulls (the normal force is clipped at zero). Frictionless.
+
+Loads. The reaction goes to the face's nodes with its shape functions at the contact point,
+f_a = -N_a f_i (9-node Lagrange on a Hex2 face, bilinear on a Hex1 face or wall segment, linear on
+a bare triangle): the consistent nodal forces of segment-based penalty contact (Hallquist, LS-DYNA
+Theory Manual, "Sliding interfaces"); a uniform pressure gives int N_a p dA (Hex2: corner 1/36,
+mid-edge 4/36, centre 16/36; bilinear 1/4 each). As dg/dx_a = -N_a u (xi, eta, n held), they are
+the gradient of the spring's energy k (d0 - g)^2 / 2 (conservative, symmetric); the damper takes the
+point's velocity v_f = sum_a N_a v_a, so the contact's work on both sides is f_i . (v_i - v_f);
+and sum_a N_a = 1 keeps particle and node forces equal and opposite to rounding. ``triangulate`` makes
+``FaceTriangles`` of triangles, quads (n, 4) or 9-node faces (n, 9: corners, mid-edges from corner
+0 -> 1 on, centre); (xi, eta) blend the triangle vertices' by the barycentric weights.
 """
 from __future__ import annotations
 
@@ -25,29 +39,65 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+_QUAD_UV = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [0.0, -1.0], [1.0, 0.0],
+                     [0.0, 1.0], [-1.0, 0.0], [0.0, 0.0]])      # (xi, eta) of the face nodes
+_SPLIT = {3: [[0, 1, 2]], 4: [[0, 1, 2], [0, 2, 3]],          # face nodes of each triangle
+          9: [[0, 4, 8], [0, 8, 7], [1, 5, 8], [1, 8, 4], [2, 6, 8], [2, 8, 5], [3, 7, 8], [3, 8, 6]]}
+
 
 @dataclass
 class ContactResult:
-    """Forces on particles (n, 3) and nodes (n_nodes, 3) [N]; per particle the face hit (-1: none)
-    and, where a face is hit, the barycentric weights of the contact point and the gap [m] (not
-    set for the other particles)."""
+    """Forces on particles (n, 3) and nodes (n_nodes, 3) [N]; per particle the triangle hit (-1:
+    none) and, where one is hit, the barycentric weights of the contact point on it, the signed
+    gap [m] and the face's shape functions there (n, nodes per face) (not set elsewhere)."""
     particle_force: np.ndarray
     node_force: np.ndarray
     face: np.ndarray
     weights: np.ndarray
     gap: np.ndarray
+    shape: np.ndarray
+
+
+class FaceTriangles(np.ndarray):
+    """Triangles (n, 3) of node indices that split element faces, carrying the faces: ``faces``
+    (n_faces, 3, 4 or 9 nodes), ``face_of`` (n,) the face of each triangle and ``uv`` (n, 3, 2)
+    its vertices' face coordinates. Slices and views are plain triangles (``faces`` None)."""
+
+    def __new__(cls, tris, faces=None, face_of=None, uv=None):
+        obj = np.ascontiguousarray(tris, dtype=np.int64).view(cls)
+        obj.faces, obj.face_of, obj.uv = faces, face_of, uv
+        return obj
+
+    def __array_finalize__(self, obj):
+        self.faces = self.face_of = self.uv = None
+
+    def __reduce__(self):
+        return FaceTriangles, (np.asarray(self), self.faces, self.face_of, self.uv)
 
 
 def triangulate(faces):
-    """Triangles (n, 3) from triangles or quads (n, 4); returns (tris, index of the parent face)."""
+    """``FaceTriangles`` from triangles (n, 3), quads (n, 4) or 9-node faces (n, 9), outward by
+    the right-hand rule; returns (triangles, index of the parent face)."""
     faces = np.asarray(faces, dtype=np.int64)
-    if faces.shape[1] == 3:
-        return faces, np.arange(len(faces))
-    if faces.shape[1] != 4:
-        raise ValueError(f"target.faces: expected triangles or quads, got {faces.shape[1]} nodes per face")
-    tris = np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
-    parent = np.concatenate([np.arange(len(faces))] * 2)
-    return tris, parent
+    nn = faces.shape[1] if faces.ndim == 2 else 0
+    if nn not in _SPLIT:
+        raise ValueError(f"target.faces: expected triangles, quads or 9-node faces, got {nn} nodes per face")
+    split = np.array(_SPLIT[nn])
+    tris = np.concatenate([faces[:, s] for s in split])
+    parent = np.tile(np.arange(len(faces)), len(split))
+    ref = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) if nn == 3 else _QUAD_UV
+    uv = np.repeat(ref[split], len(faces), axis=0)
+    return FaceTriangles(tris, faces, parent, uv), parent
+
+
+def _edges(tris, n_nodes):
+    """Edge ids (n, 3) of the triangles' edges a-b, b-c, c-a, whether each edge is a free rim (one
+    triangle only) and whether each node lies on one."""
+    ends = np.sort(np.stack([tris, np.roll(tris, -1, axis=1)], axis=-1).reshape(-1, 2), axis=1)
+    uniq, ids, count = np.unique(ends, axis=0, return_inverse=True, return_counts=True)
+    vrim = np.zeros(n_nodes, np.bool_)
+    vrim[uniq[count == 1].ravel()] = True
+    return ids.reshape(-1, 3).astype(np.int64), count == 1, vrim
 
 
 @njit(cache=True, inline="always")
@@ -89,6 +139,24 @@ def _closest_on_triangle(p0, p1, p2, a0, a1, a2, b0, b1, b2, c0, c1, c2):
 
 
 @njit(cache=True)
+def _shape(nn, uv, w, out):
+    """Shape functions of a face with nn nodes at the point of barycentric weights w on a triangle
+    whose vertices have face coordinates uv (3, 2): linear (3), bilinear (4), Lagrange (9)."""
+    xi = w[0] * uv[0, 0] + w[1] * uv[1, 0] + w[2] * uv[2, 0]
+    eta = w[0] * uv[0, 1] + w[1] * uv[1, 1] + w[2] * uv[2, 1]
+    if nn == 3:
+        out[0], out[1], out[2] = 1.0 - xi - eta, xi, eta
+    elif nn == 4:
+        out[0], out[1] = 0.25 * (1 - xi) * (1 - eta), 0.25 * (1 + xi) * (1 - eta)
+        out[2], out[3] = 0.25 * (1 + xi) * (1 + eta), 0.25 * (1 - xi) * (1 + eta)
+    else:                                     # products of the 1-D quadratics at -1, 0, 1
+        xm, x0, xp = 0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0)
+        ym, y0, yp = 0.5 * eta * (eta - 1.0), 1.0 - eta * eta, 0.5 * eta * (eta + 1.0)
+        out[0], out[1], out[2], out[3] = xm * ym, xp * ym, xp * yp, xm * yp
+        out[4], out[5], out[6], out[7], out[8] = x0 * ym, xp * y0, x0 * yp, xm * y0, x0 * y0
+
+
+@njit(cache=True)
 def _face_grid(nodes, tris, lo, cs, shape, pad):
     """CSR map cell -> triangles whose padded bounding box meets the cell."""
     nt = tris.shape[0]
@@ -119,16 +187,72 @@ def _face_grid(nodes, tris, lo, cs, shape, pad):
     return counts, items
 
 
+@njit(cache=True, inline="always")
+def _nearest(p0, p1, p2, nodes, tris, normals, centres, radii, start, items, c, g_lo, g_hi, i, weights, gap):
+    """The triangle nearest to p among those of cell c with a plane gap in (g_lo, g_hi) (its index,
+    or -1), with the barycentric weights of its closest point in weights[i], its plane gap in gap[i]."""
+    best, bt = max(g_lo * g_lo, g_hi * g_hi), -1
+    for k in range(start[c], start[c + 1]):
+        t = items[k]
+        na, nb, nc = tris[t, 0], tris[t, 1], tris[t, 2]
+        # the plane gap bounds the distance from below: reject on it, then on the bounding sphere
+        g = ((p0 - nodes[na, 0]) * normals[t, 0] + (p1 - nodes[na, 1]) * normals[t, 1]
+             + (p2 - nodes[na, 2]) * normals[t, 2])
+        if g >= g_hi or g <= g_lo:
+            continue
+        dc = math.sqrt((p0 - centres[t, 0]) ** 2 + (p1 - centres[t, 1]) ** 2 + (p2 - centres[t, 2]) ** 2)
+        if dc - radii[t] > 0.0 and (dc - radii[t]) ** 2 >= best:
+            continue
+        la, lb, lc = _closest_on_triangle(p0, p1, p2, nodes[na, 0], nodes[na, 1], nodes[na, 2],
+                                          nodes[nb, 0], nodes[nb, 1], nodes[nb, 2],
+                                          nodes[nc, 0], nodes[nc, 1], nodes[nc, 2])
+        e0 = p0 - (la * nodes[na, 0] + lb * nodes[nb, 0] + lc * nodes[nc, 0])
+        e1 = p1 - (la * nodes[na, 1] + lb * nodes[nb, 1] + lc * nodes[nc, 1])
+        e2 = p2 - (la * nodes[na, 2] + lb * nodes[nb, 2] + lc * nodes[nc, 2])
+        dist2 = e0 * e0 + e1 * e1 + e2 * e2
+        if dist2 < best:
+            best, bt = dist2, t
+            weights[i, 0], weights[i, 1], weights[i, 2], gap[i] = la, lb, lc, g
+    return bt
+
+
+@njit(cache=True, inline="always")
+def _signed_gap(e0, e1, e2, t, w, tris, normals, topo):
+    """Signed gap and direction (3 values) of the separation e from the face point at the closest
+    point of weights w on triangle t: along the face normal inside it, along +-e/|e| signed by the
+    pseudo-normal on an edge or vertex (positive on a free rim)."""
+    tedge, enormal, erim, vnormal, vrim = topo
+    nz, zero = 0, -1
+    for k in range(3):
+        if w[k] == 0.0:
+            nz, zero = nz + 1, k
+    dist = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    n0, n1, n2 = normals[t, 0], normals[t, 1], normals[t, 2]
+    if nz == 0 or dist == 0.0:
+        return e0 * n0 + e1 * n1 + e2 * n2, n0, n1, n2
+    if nz == 1:                                  # on edge (zero + 1) % 3, from vertex zero + 1
+        eid = tedge[t, (zero + 1) % 3]
+        rim, n0, n1, n2 = erim[eid], enormal[eid, 0], enormal[eid, 1], enormal[eid, 2]
+    else:                                        # on the vertex of weight 1
+        nd = tris[t, 0] if w[0] == 1.0 else (tris[t, 1] if w[1] == 1.0 else tris[t, 2])
+        rim, n0, n1, n2 = vrim[nd], vnormal[nd, 0], vnormal[nd, 1], vnormal[nd, 2]
+    s = 1.0 if rim or e0 * n0 + e1 * n1 + e2 * n2 >= 0.0 else -1.0
+    return s * dist, s * e0 / dist, s * e1 / dist, s * e2 / dist
+
+
 @njit(cache=True)
-def _particle_contact(px, pv, stiff, mass, zeta, nodes, nv, tris, normals, centres, radii, lo, cs, shape,
-                      start, items, d0, depth, force, face, weights, gap):
+def _particle_contact(px, pv, stiff, mass, zeta, nodes, nv, geo, topo, fmap, grid, d0, depth,
+                      force, face, weights, gap, shp, node_force):
+    """Forces on the particles and, by the face shape functions, their reactions on the nodes."""
+    tris, normals, centres, radii = geo
+    tface, fnodes, tuv = fmap
+    lo, cs, shape, start, items = grid
     nx, ny, nz = shape[0], shape[1], shape[2]
     ics = 1.0 / cs
+    reach = max(d0, depth)
     for i in range(px.shape[0]):
         face[i] = -1
-        force[i, 0] = 0.0
-        force[i, 1] = 0.0
-        force[i, 2] = 0.0
+        force[i, 0] = force[i, 1] = force[i, 2] = 0.0
         p0, p1, p2 = px[i, 0], px[i, 1], px[i, 2]
         fz = (p2 - lo[2]) * ics                 # one axis first: most particles end here
         if not (0.0 <= fz < nz):
@@ -137,66 +261,49 @@ def _particle_contact(px, pv, stiff, mass, zeta, nodes, nv, tris, normals, centr
         fy = (p1 - lo[1]) * ics
         if not (0.0 <= fx < nx and 0.0 <= fy < ny):
             continue
-        ix, iy, iz = min(int(fx), nx - 1), min(int(fy), ny - 1), min(int(fz), nz - 1)
-        c = ix + nx * (iy + ny * iz)
-        best = 1e300
-        for k in range(start[c], start[c + 1]):
-            t = items[k]
-            na, nb, nc = tris[t, 0], tris[t, 1], tris[t, 2]
-            # the gap to the closest point equals the gap to the face plane: reject on it first,
-            # then on the distance to the face's bounding sphere
-            g = ((p0 - nodes[na, 0]) * normals[t, 0] + (p1 - nodes[na, 1]) * normals[t, 1]
-                 + (p2 - nodes[na, 2]) * normals[t, 2])
-            if g >= d0 or g <= -depth:
-                continue
-            dc = math.sqrt((p0 - centres[t, 0]) ** 2 + (p1 - centres[t, 1]) ** 2 + (p2 - centres[t, 2]) ** 2)
-            if dc - radii[t] > 0.0 and (dc - radii[t]) ** 2 >= best:
-                continue
-            la, lb, lc = _closest_on_triangle(p0, p1, p2, nodes[na, 0], nodes[na, 1], nodes[na, 2],
-                                              nodes[nb, 0], nodes[nb, 1], nodes[nb, 2],
-                                              nodes[nc, 0], nodes[nc, 1], nodes[nc, 2])
-            e0 = p0 - (la * nodes[na, 0] + lb * nodes[nb, 0] + lc * nodes[nc, 0])
-            e1 = p1 - (la * nodes[na, 1] + lb * nodes[nb, 1] + lc * nodes[nc, 1])
-            e2 = p2 - (la * nodes[na, 2] + lb * nodes[nb, 2] + lc * nodes[nc, 2])
-            dist2 = e0 * e0 + e1 * e1 + e2 * e2
-            if dist2 < best:
-                best = dist2
-                face[i] = t
-                weights[i, 0] = la
-                weights[i, 1] = lb
-                weights[i, 2] = lc
-                gap[i] = g
-        if face[i] >= 0:
-            t = face[i]
-            vn = 0.0
-            for d in range(3):
-                vq = (weights[i, 0] * nv[tris[t, 0], d] + weights[i, 1] * nv[tris[t, 1], d]
-                      + weights[i, 2] * nv[tris[t, 2], d])
-                vn += (pv[i, d] - vq) * normals[t, d]
-            damp = 2.0 * zeta * math.sqrt(stiff[i] * mass[i])
-            fn = max(stiff[i] * (d0 - gap[i]) - damp * vn, 0.0)
-            force[i, 0] = fn * normals[t, 0]
-            force[i, 1] = fn * normals[t, 1]
-            force[i, 2] = fn * normals[t, 2]
-
-
-@njit(cache=True)
-def _scatter(force, face, weights, tris, node_force):
-    for i in range(force.shape[0]):
-        t = face[i]
-        if t < 0:
+        c = min(int(fx), nx - 1) + nx * (min(int(fy), ny - 1) + ny * min(int(fz), nz - 1))
+        # the faces that can push (-depth < g < d0) first; behind an edge or vertex deeper than d0,
+        # also those in front (g >= d0) that may be nearer and so decide the side (rare)
+        for g_hi in (d0, reach):
+            t = _nearest(p0, p1, p2, nodes, tris, normals, centres, radii, start, items, c, -reach, g_hi,
+                         i, weights, gap)
+            if t < 0:
+                break
+            f = tface[t]                         # the face's own point there, sum N_a x_a
+            _shape(fnodes.shape[1], tuv[t], weights[i], shp[i])
+            e0, e1, e2 = p0, p1, p2
+            for k in range(fnodes.shape[1]):
+                nd, w = fnodes[f, k], shp[i, k]
+                e0, e1, e2 = e0 - w * nodes[nd, 0], e1 - w * nodes[nd, 1], e2 - w * nodes[nd, 2]
+            g, u0, u1, u2 = _signed_gap(e0, e1, e2, t, weights[i], tris, normals, topo)
+            if g >= -d0 or (weights[i, 0] > 0.0 and weights[i, 1] > 0.0 and weights[i, 2] > 0.0):
+                break
+        if t < 0 or not (-depth < g < d0):
             continue
-        for k in range(3):
-            nd = tris[t, k]
+        vn = 0.0
+        for d in range(3):
+            vq = 0.0
+            for k in range(fnodes.shape[1]):
+                vq += shp[i, k] * nv[fnodes[f, k], d]
+            vn += (pv[i, d] - vq) * (u0 if d == 0 else (u1 if d == 1 else u2))
+        damp = 2.0 * zeta * math.sqrt(stiff[i] * mass[i])
+        fn = max(stiff[i] * (d0 - g) - damp * vn, 0.0)
+        face[i], gap[i] = t, g
+        force[i, 0], force[i, 1], force[i, 2] = fn * u0, fn * u1, fn * u2
+        for k in range(fnodes.shape[1]):
             for d in range(3):
-                node_force[nd, d] -= weights[i, k] * force[i, d]
+                node_force[fnodes[f, k], d] -= shp[i, k] * force[i, d]
 
 
 @njit(cache=True)
-def _face_geometry(nodes, tris, normals, area, centres, radii):
-    """Unit normals (right-hand rule), areas, centroids and bounding radii of the triangles; returns
-    the number of degenerate (zero-area) ones. One pass, no temporaries."""
+def _face_geometry(nodes, tris, tedge, normals, area, centres, radii, enormal, vnormal):
+    """Unit normals (right-hand rule), areas, centroids and bounding radii of the triangles, and
+    the pseudo-normals (Baerentzen & Aanaes 2005) of the edges (sum of their faces' normals) and
+    vertices (angle-weighted), unnormalised: only their sign test is used. Returns the number of
+    degenerate (zero-area) triangles. One pass, no temporaries."""
     bad = 0
+    enormal[:] = 0.0
+    vnormal[:] = 0.0
     for t in range(tris.shape[0]):
         a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
         e1 = nodes[b] - nodes[a]
@@ -214,46 +321,47 @@ def _face_geometry(nodes, tris, normals, area, centres, radii):
         for d in range(3):
             centres[t, d] = (nodes[a, d] + nodes[b, d] + nodes[c, d]) / 3.0
         for k in range(3):
-            q = tris[t, k]
+            q, q1, q2 = tris[t, k], tris[t, (k + 1) % 3], tris[t, (k + 2) % 3]
             r = max(r, math.sqrt((nodes[q, 0] - centres[t, 0]) ** 2 + (nodes[q, 1] - centres[t, 1]) ** 2
                                  + (nodes[q, 2] - centres[t, 2]) ** 2))
+            u, v = nodes[q1] - nodes[q], nodes[q2] - nodes[q]
+            angle = math.atan2(a2, u[0] * v[0] + u[1] * v[1] + u[2] * v[2])   # |u x v| = a2 at any corner
+            for d in range(3):
+                enormal[tedge[t, k], d] += normals[t, d]
+                vnormal[q, d] += angle * normals[t, d]
         radii[t] = r
     return bad
 
 
-@njit(cache=True)
-def _max_move(nodes, ref):
-    m = 0.0
-    for i in range(nodes.shape[0]):
-        for d in range(3):
-            m = max(m, abs(nodes[i, d] - ref[i, d]))
-    return m
-
-
-def _check_faces(bad):
-    if bad:
-        raise ValueError(f"target.faces: {bad} degenerate triangles (zero area)")
-
-
 class ContactSurface:
-    """A triangle surface prepared for contact queries: face normals and a cell grid of the faces,
-    padded by a skin so that it is rebuilt only when a node has moved farther than the skin.
+    """A triangle surface prepared for contact queries: face normals, pseudo-normals and a cell
+    grid of the faces, padded by a skin so that it is rebuilt only when a node has moved farther
+    than the skin.
 
-    ``nodes`` (n_nodes, 3) [m], ``tris`` (n_tri, 3) outward by the right-hand rule, ``d0`` contact
-    thickness [m], ``depth`` how far behind a face a particle is still pushed out [m] (default 4 d0).
+    ``nodes`` (n_nodes, 3) [m], ``tris`` (n_tri, 3) outward by the right-hand rule (plain
+    triangles, or ``FaceTriangles`` that carry the element faces the loads go to), ``d0`` contact
+    thickness [m], ``depth`` how far behind a face a particle is still pushed out [m] (default 2 d0).
     """
 
     def __init__(self, nodes, tris, d0, depth=None, skin=None):
+        t = tris if getattr(tris, "faces", None) is not None else triangulate(tris)[0]   # bare: linear
+        self.tface, self.fnodes = np.ascontiguousarray(t.face_of), np.ascontiguousarray(t.faces)
+        self.tuv = np.ascontiguousarray(t.uv, float)
         self.tris = np.ascontiguousarray(tris, dtype=np.int64)
         self.d0 = float(d0)
         self.depth = 2.0 * d0 if depth is None else float(depth)
         self.skin = d0 if skin is None else float(skin)
+        nt, n_nodes = len(self.tris), len(nodes)
+        self.tedge, self.erim, self.vrim = _edges(self.tris, n_nodes)
+        self.enormal, self.vnormal = np.empty((len(self.erim), 3)), np.empty((n_nodes, 3))
+        self.normals, self.area = np.empty((nt, 3)), np.empty(nt)
+        self.centres, self.radii = np.empty((nt, 3)), np.empty(nt)
         self.update(nodes, regrid=True)
         self._at_rest = np.zeros_like(self.nodes)    # node velocities of a surface at rest
 
     def _grid(self):
         self._built_at = self.nodes.copy()
-        pad = self.d0 + self.depth + self.skin
+        pad = max(self.d0, self.depth) + self.skin
         self.cs = max(pad, float(np.sqrt(np.median(self.area) * 2.0)))
         self.lo = self.nodes.min(axis=0) - pad
         hi = self.nodes.max(axis=0) + pad
@@ -263,12 +371,11 @@ class ContactSurface:
     def update(self, nodes, regrid=False):
         """Move the surface to new node positions (normals renewed, grid rebuilt past the skin)."""
         self.nodes = np.ascontiguousarray(nodes, dtype=float)
-        nt = len(self.tris)
-        if not hasattr(self, "normals"):
-            self.normals, self.area = np.empty((nt, 3)), np.empty(nt)
-            self.centres, self.radii = np.empty((nt, 3)), np.empty(nt)
-        _check_faces(_face_geometry(self.nodes, self.tris, self.normals, self.area, self.centres, self.radii))
-        if regrid or _max_move(self.nodes, self._built_at) > self.skin:
+        bad = _face_geometry(self.nodes, self.tris, self.tedge, self.normals, self.area, self.centres,
+                             self.radii, self.enormal, self.vnormal)
+        if bad:
+            raise ValueError(f"target.faces: {bad} degenerate triangles (zero area)")
+        if regrid or np.abs(self.nodes - self._built_at).max(initial=0.0) > self.skin:
             self._grid()
 
     def penalty(self, px, pv, mass, stiffness, zeta=0.0, node_v=None):
@@ -278,14 +385,13 @@ class ContactSurface:
         if node_v is None:
             node_v = self._at_rest
         n = len(px)
-        force = np.empty((n, 3))
-        face = np.empty(n, np.int64)
-        weights = np.empty((n, 3))
-        gap = np.empty(n)
-        _particle_contact(px, pv, stiffness, mass, float(zeta), self.nodes, node_v, self.tris, self.normals,
-                          self.centres, self.radii, self.lo, self.cs,
-                          self.shape, self.start, self.items, self.d0, self.depth, force, face,
-                          weights, gap)
+        force, face = np.empty((n, 3)), np.empty(n, np.int64)
+        weights, gap, shp = np.empty((n, 3)), np.empty(n), np.empty((n, self.fnodes.shape[1]))
         node_force = np.zeros_like(self.nodes)
-        _scatter(force, face, weights, self.tris, node_force)
-        return ContactResult(force, node_force, face, weights, gap)
+        geo = (self.tris, self.normals, self.centres, self.radii)
+        topo = (self.tedge, self.enormal, self.erim, self.vnormal, self.vrim)
+        grid = (self.lo, self.cs, self.shape, self.start, self.items)
+        _particle_contact(px, pv, stiffness, mass, float(zeta), self.nodes, node_v, geo, topo,
+                          (self.tface, self.fnodes, self.tuv), grid, self.d0, self.depth, force, face,
+                          weights, gap, shp, node_force)
+        return ContactResult(force, node_force, face, weights, gap, shp)

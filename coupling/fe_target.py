@@ -1,8 +1,10 @@
 """A deformable target: the explicit finite-element structure of ``structure/`` seen by the contact.
 
-The impact face (a surface group of the mesh) is split into triangles over its own nodes; each step
-the contact reads their current positions x = X + u and velocities, and the nodal contact forces
-go to the structure's ``step`` as external forces, equal and opposite to those on the particles.
+The impact face (a surface group of the mesh) goes to the contact as its element faces (Hex2: 9
+nodes, Hex1: 4; ``contact_faces``) split into triangles; each step the contact reads their current
+positions x = X + u and velocities, and the nodal contact forces (each face's shape functions at
+the contact point) go to the structure's ``step`` as external forces, equal and opposite to those
+on the particles.
 Sensors (history columns, SI units in their names) read the structure: strain gauges (normal
 strain along a direction at a point or named gauge), displacement probes (displacement along a
 direction), reaction sums over support groups (load cells, bolts) and the largest in-plane
@@ -17,6 +19,28 @@ import numpy as np
 from projectile.solver import Divergence
 
 from .contact import triangulate
+
+
+def contact_faces(quads, element):
+    """The element faces the contact loads: Hex1 the quads themselves; Hex2 the 9-node faces
+    (corners, mid-edges from corner 0 -> 1 on, centre; ``contact.triangulate``'s order) rebuilt
+    from their 4 sub-quads (corner, next mid-edge, centre, previous mid-edge, each outward, as
+    ``Structure.surface`` and ``Erosion.exposed_faces`` give them), grouped by their centre node."""
+    quads = np.asarray(quads, dtype=np.int64)
+    if element == "hex1" or not len(quads):
+        return quads
+    order = np.argsort(quads[:, 2], kind="stable")
+    groups = quads[order].reshape(-1, 4, 4)                        # the 4 sub-quads of each face
+    if not (groups[:, :, 2] == groups[:, :1, 2]).all():
+        raise ValueError("target.impact_face: Hex2 faces expected as 4 sub-quads around a centre node")
+    faces = np.empty((len(groups), 9), np.int64)
+    faces[:, 8] = groups[:, 0, 2]
+    sub = groups[:, 0]
+    for a in range(4):                    # the next corner's sub-quad: the one whose previous mid-edge
+        faces[:, a], faces[:, 4 + a] = sub[:, 0], sub[:, 1]        # is this one's next mid-edge
+        nxt = np.argmax(groups[:, :, 3] == sub[:, 1:2], axis=1)
+        sub = groups[np.arange(len(groups)), nxt]
+    return faces
 
 
 class StructureTarget:
@@ -44,7 +68,7 @@ class StructureTarget:
                 raise ValueError(f"target.springback_face = {springback[0]!r}: {exc}") from None
         # with erosion the contact may reach any node (faces a hole uncovers), so index them all
         self.global_nodes = np.arange(s.n_nodes) if erosion is not None else np.unique(quads)
-        tris, self.parent = triangulate(np.searchsorted(self.global_nodes, quads))
+        tris, self.parent = triangulate(contact_faces(np.searchsorted(self.global_nodes, quads), s.element))
         self.tris = tris
         self.version = 0
         X = s.X[self.global_nodes]
@@ -97,7 +121,8 @@ class StructureTarget:
         if self.first_erosion_s is None:
             self.first_erosion_s = t
         quads = self.erosion.surface(self.face, include_exposed=True)
-        self.tris, self.parent = triangulate(quads) if len(quads) else (np.empty((0, 3), np.int64), [])
+        self.tris, self.parent = (triangulate(contact_faces(quads, self.structure.element)) if len(quads)
+                                  else (np.empty((0, 3), np.int64), []))
         return True
 
     @property

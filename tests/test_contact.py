@@ -1,5 +1,6 @@
 """Penalty contact on an arbitrary triangle surface: equal and opposite forces to round-off,
-force along the face normal, nothing beyond the contact thickness, nearest face only."""
+force along the true separation from the closest point (the face normal inside a face), nothing
+beyond the contact thickness, nearest face only."""
 import numpy as np
 
 from coupling.contact import ContactSurface, triangulate
@@ -29,9 +30,13 @@ def test_forces_cancel_and_push_along_normals():
     assert 50 < hit.sum() < 400
     total = res.particle_force.sum(axis=0) + res.node_force.sum(axis=0)
     assert np.abs(total).max() <= 1e-12 * np.abs(res.particle_force).sum()
-    n = surf.normals[res.face[hit]]
+    # contact points: the faces' own points sum_a N_a x_a at the closest points
+    q = np.einsum("ik,ikd->id", res.shape[hit], nodes[surf.fnodes[surf.tface[res.face[hit]]]])
+    sep = px[hit] - q
     f = res.particle_force[hit]
-    assert np.allclose(np.cross(f, n), 0.0, atol=1e-12 * np.abs(f).max())  # frictionless
-    assert np.all(np.einsum("ij,ij->i", f, n) >= 0)  # pushes out, never pulls
+    assert np.allclose(np.cross(f, sep), 0.0, atol=1e-9 * np.abs(f).max() * d0)  # frictionless
+    # pushes out, never pulls: away from the surface outside it (gap > 0), back through it inside
+    assert np.all(np.einsum("ij,ij->i", f, sep) * np.sign(res.gap[hit]) >= 0)
+    assert np.allclose(np.linalg.norm(sep, axis=1), np.abs(res.gap[hit]), rtol=1e-9, atol=1e-15)
     assert np.all(res.gap[hit] < d0)
     assert not np.any(res.particle_force[~hit])
