@@ -15,19 +15,12 @@ import pytest
 from scipy.stats import norm
 
 from coupling import sweep
-from coupling.sweep import dask_client, latin_hypercube, parse_dist, parse_vary, run_sweep
+from coupling.sweep import latin_hypercube, parse_dist, parse_vary, run_sweep
 
 CASE = "pernas2020_rigid_150ms"
 TINY = ["projectile.count=300", "time.end=2e-4"]
 AXES = ["projectile.velocity=100:150:2", "projectile.count=[300,400]"]
 NUMBA_ENV = os.environ.get("NUMBA_NUM_THREADS")
-
-
-@pytest.fixture(scope="module")
-def client():
-    """A LocalCluster of two worker processes, one thread each (the default cluster's make-up)."""
-    with dask_client(workers=2) as c:
-        yield c
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,6 @@ import math
 import pytest
 
 from coupling import threshold
-from coupling.sweep import dask_client
 from coupling.threshold import Criterion, find_threshold, interior, parse_bracket
 from helpers import COARSE_PC_PLATE
 
@@ -17,12 +16,6 @@ CASE = "cwiklak2024_pc_plate_50ms"
 SETS = COARSE_PC_PLATE + ["time.end=6e-5"]
 SUMMARY = {"punctured": True, "peak_force_N": 2.0e5, "first_erosion_s": None, "status": "completed",
            "peaks": {"strain_gauge_350mm": 0.003, "contact_force_N": 1.5e5}}
-
-
-@pytest.fixture(scope="module")
-def client():
-    with dask_client(workers=2) as c:
-        yield c
 
 
 @pytest.fixture(scope="module")
