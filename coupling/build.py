@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from projectile.particles import estimated_count, generate
-from projectile.solver import SPHSolver, memory_estimate
+from projectile.solver import SPHSolver, memory_estimate, warmup
 from projectile.state import ParticleState
 
 from .config import CaseConfig
@@ -163,6 +163,13 @@ def build_bird(cfg: CaseConfig, target: Target):
     solver = SPHSolver(state, p.eos, p.strength, p.numerics, dx, lost_radius=lost)
     solver.rear = pts[:, 2] > pts[:, 2].max() - 0.5 * dx  # the back-end layer, by particle id
     return solver, info, d0
+
+
+def warm_kernels(cfg: CaseConfig) -> float:
+    """Compile (or load from numba's cache) the bird's and the contact's kernels for ``cfg``;
+    returns the seconds spent (the summary's compile time)."""
+    p = cfg.projectile
+    return warmup(p.eos, p.strength, p.numerics) + warm_contact()
 
 
 def warm_contact():

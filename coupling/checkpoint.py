@@ -22,14 +22,11 @@ from __future__ import annotations
 
 import math
 import os
-import time
 from pathlib import Path
 
 import cloudpickle
 
-from projectile.solver import warmup
-
-from .build import warm_contact
+from .build import warm_kernels
 from .config import apply_sets, case_from_dict
 from .finish import VERSION, started
 from .outputs import remove_earlier_outputs, write_json
@@ -115,11 +112,7 @@ def prepare_resume(folder, sets=(), checkpoint_interval: float | None = None):
     run.raw = raw
     if checkpoint_interval is not None:
         checkpoints.interval = check_interval(checkpoint_interval)
-    t0 = time.perf_counter()
-    p = cfg.projectile
-    warmup(p.eos, p.strength, p.numerics)
-    warm_contact()
-    run.compile_s = time.perf_counter() - t0
+    run.compile_s = warm_kernels(cfg)
     remove_earlier_outputs(run.out, ("last_state*", "residual_deflection.csv", "report"))
     write_json(run.out / "summary.json", started(run))
     run.recorder.history.reopen()

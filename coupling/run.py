@@ -25,9 +25,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from projectile.solver import Divergence, SPHSolver, warmup
+from projectile.solver import Divergence, SPHSolver
 
-from .build import build_bird, build_target, report_fit, warm_contact
+from .build import build_bird, build_target, report_fit, warm_kernels
 from .config import CaseConfig
 from .finish import finish, started
 from .checkpoint import Checkpoints, check_interval, prepare_resume
@@ -94,7 +94,7 @@ def set_up(cfg: CaseConfig, raw: dict, out, snapshots=False) -> Run:
     """Everything before the first step, inputs checked; then the folder is claimed for the run."""
     out = output_folder(out)
     p = cfg.projectile
-    compile_s = warmup(p.eos, p.strength, p.numerics) + warm_contact()
+    compile_s = warm_kernels(cfg)
     target = build_target(cfg)
     solver, info, d0 = build_bird(cfg, target)
     dt_stable = solver.stable_dt()
