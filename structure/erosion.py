@@ -1,14 +1,18 @@
 """Element erosion of a large-deformation region: failed elements leave the model.
 
-An element of a ``LargeDeformation`` region is eroded when
+An element of a ``LargeDeformation`` region is eroded when it is cut through
+(``through_thickness.py``: at some in-plane station every point of the stack through the
+element's thickness has failed; a bending dent whose outer fibres fail keeps the element while
+its mid-surface holds), a point having failed when
 
-- the material's failed flag is set (``PlasticKinematic``: hist column 3, the point reached its
-  failure strain and already carries zero stress) at a fraction >= ``min_failed_fraction`` of
-  its quadrature points (default 0.5: with one Hex2 element through the thickness, failure of
-  the outer fibres alone does not remove the element), or
-- its mean equivalent plastic strain reaches ``plastic_strain`` (any plastic model, e.g.
-  Johnson-Cook, which has no failure term of its own), when that is given,
+- the material's failed flag is set (``PlasticKinematic``: hist column 3; the point reached its
+  failure strain and from then on carries only a compressive pressure), or
+- its equivalent plastic strain reaches ``plastic_strain`` (any plastic model, e.g.
+  Johnson-Cook, which has no failure term of its own: its points keep their stress until the
+  element goes), when that is given.
 
+For ``PlasticKinematic`` with a ``failure_size``, each point's failure strain is first
+regularised by its element's in-plane size (``regularisation.py``, crack band).
 checked by ``update()`` after each step (LS-DYNA-type erosion, Hallquist, LS-DYNA Theory Manual,
 "element deletion"). On erosion:
 
@@ -41,22 +45,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import regularisation
 from .assembly import HEX_FACES
+from .polycarbonate import FAILED, FAILURE_STRAIN
+from .through_thickness import stations
 
-FAILED_COLUMN = {"PlasticKinematic": 3}
+FAILED_COLUMN = {"PlasticKinematic": FAILED}
 
 
 class Erosion:
     """Erosion of the elements of ``contributor`` (a ``LargeDeformation``) of ``structure``."""
 
     def __init__(self, structure, contributor, plastic_strain: float | None = None,
-                 min_failed_fraction: float = 0.5, attach: bool = False):
+                 attach: bool = False):
         if plastic_strain is not None and not plastic_strain > 0:
             raise ValueError(f"erosion.plastic_strain = {plastic_strain} (-): expected a "
                              "positive equivalent plastic strain (or None)")
-        if not 0 < min_failed_fraction <= 1:
-            raise ValueError(f"erosion.min_failed_fraction = {min_failed_fraction} (-): "
-                             "expected a fraction in (0, 1]")
         self.structure, self.c = structure, contributor
         self.failed_column = FAILED_COLUMN.get(type(contributor.material).__name__)
         if plastic_strain is not None and contributor.plastic_strain_column is None:
@@ -65,12 +69,15 @@ class Erosion:
         if self.failed_column is None and plastic_strain is None:
             raise ValueError(f"erosion: material {type(contributor.material).__name__} has no "
                              "failed flag, expected a plastic_strain criterion")
-        self.plastic_strain, self.min_failed_fraction = plastic_strain, min_failed_fraction
+        self.plastic_strain = plastic_strain
         d = structure.disc
         b = d.region_basis(contributor.elements, vector=False)
         N = np.stack([np.asarray(b.basis[i][0]) for i in range(b.Nbfun)], axis=-1)  # (ne,nq,nn)
         rho = structure.materials[contributor.region].rho        # the density of M itself
         self.element_mass = rho * np.einsum("eqa,eq->ea", N, b.dx)
+        self.stations = stations(b.X, np.asarray(b.global_coordinates()), b.dx.sum(axis=1))
+        self.failure_strains = (None if self.failed_column is None else regularisation.apply(
+            contributor, self.stations.in_plane_size, FAILURE_STRAIN))
         self.node_count = np.bincount(d.conn.ravel(), minlength=structure.n_nodes)
         self.kinetic_loss = 0.0
         self.internal_loss = 0.0
@@ -85,18 +92,19 @@ class Erosion:
             structure.add_after_step(self.update)
 
     # -- criterion ----------------------------------------------------------------------
-    def failing(self) -> np.ndarray:
-        """Local indices of live elements meeting the criterion now."""
+    def failed_points(self) -> np.ndarray:
+        """(ne, nq) whether each point has failed (see the module docstring)."""
         c = self.c
-        shape = c.w.shape
-        hit = np.zeros(c.n_elements, dtype=bool)
+        failed = np.zeros(c.w.shape, dtype=bool)
         if self.failed_column is not None:
-            frac = (c.hist[:, self.failed_column].reshape(shape) > 0.5).mean(axis=1)
-            hit |= frac >= self.min_failed_fraction
+            failed |= c.hist[:, self.failed_column].reshape(c.w.shape) > 0.5
         if self.plastic_strain is not None:
-            ep = c.element_values(c.hist[:, c.plastic_strain_column]) / c.w.sum(axis=1)
-            hit |= ep >= self.plastic_strain
-        return np.where(hit & (c.alive == 1))[0]
+            failed |= c.hist[:, c.plastic_strain_column].reshape(c.w.shape) >= self.plastic_strain
+        return failed
+
+    def failing(self) -> np.ndarray:
+        """Local indices of live elements cut through now."""
+        return np.where(self.stations.cut(self.failed_points()) & (self.c.alive == 1))[0]
 
     def update(self, *_) -> np.ndarray:
         """Erode the elements that meet the criterion (call after each step, or register it:

@@ -11,19 +11,27 @@ isotropic; LS-DYNA convention):
 
 The reference's "hardening parameter 0.5" is beta = 0.5: half kinematic, half isotropic (not
 purely kinematic). Elasticity is hypoelastic with the Hughes-Winget Jaumann update; the back
-stress rotates with Q as well. Failure: when eps_p reaches the failure strain (0.025
-[Cwiklak2024], 0.067 [Cwiklak2022]) the point is marked failed and from then on carries zero
-stress; removing the element (erosion) is the element loop's job. No strain-rate scaling
+stress rotates with Q as well. Failure: when eps_p reaches the point's failure strain the point is marked failed; from that
+step on it carries no deviatoric stress and no tension: only a compressive pressure, updated
+from the volumetric strain increment, p = max(p + K tr(D dt), 0) (a cracked point closes under
+compression; the deviatoric part and the tension are dropped as LS-DYNA does for a failed
+integration point of MAT_003). Removing the element when the plate is cut through is the
+erosion's job (``through_thickness.py``). The failure strain is that of the card (0.025
+[Cwiklak2024], 0.067 [Cwiklak2022]) at the card's reference element size ``failure_size``; a
+point whose hist column 10 is positive uses that value instead, written there by the
+element-size regularisation (``regularisation.py``) when the element is built.
+No strain-rate scaling
 (LS-DYNA's optional Cowper-Symonds SRC/SRP are not given by the study).
 **Assumed**: sigma0 = 60 MPa (the reference's exponent is garbled) and E_t = 100 MPa (not given).
 
-hist layout (n_history = 10):
+hist layout (n_history = 11):
     0  effective plastic strain eps_p (-)
     1  plastic work density  integral J sigma : d eps_p (J/m^3 of reference volume);
        cumulatively >= 0 (energy balance)
     2  dissipated energy density integral J sigma_y d eps_p (J/m^3 of reference volume); >= 0
     3  failed flag (0.0 / 1.0)
     4..9  back stress alpha, Voigt (Pa)
+    10 the point's failure strain (-), 0: the card's failure_strain
 params layout: G, K, sigma0, E_p, beta, failure_strain.
 """
 from __future__ import annotations
@@ -36,7 +44,9 @@ from numba import njit, prange
 
 from .material_point import IsotropicElastic, check_value, kinematics, rotate_voigt
 
-N_HISTORY = 10
+N_HISTORY = 11
+FAILED = 3                     # hist column of the failed flag
+FAILURE_STRAIN = 10            # hist column of the point's own failure strain
 _OWNER = "PlasticKinematic"
 
 
@@ -51,6 +61,8 @@ class PlasticKinematic(IsotropicElastic):
     E_t: float | None = None              # tangent modulus, Pa (0 <= E_t < E)
     beta: float | None = None             # hardening parameter: 0 kinematic, 1 isotropic
     failure_strain: float | None = None   # effective plastic strain at failure (inf: none)
+    failure_size: float | None = None     # element size the failure strain belongs to, m
+    localisation_strain: float = 0.0      # strain reached before the strain localises, -
 
     def __post_init__(self):
         c = lambda *a: check_value(_OWNER, *a)  # noqa: E731
@@ -64,6 +76,13 @@ class PlasticKinematic(IsotropicElastic):
           lambda v: 0 <= v <= 1)
         c("failure_strain", self.failure_strain, "-",
           "a positive effective plastic failure strain (inf for none)", lambda v: v > 0)
+        if self.failure_size is not None:
+            c("failure_size", self.failure_size, "m",
+              "a positive reference element size of the failure strain (or none)",
+              lambda v: 0 < v < math.inf)
+        c("localisation_strain", self.localisation_strain, "-",
+          f"a strain in [0, failure_strain = {self.failure_strain:g})",
+          lambda v: 0 <= v < self.failure_strain)
 
     @classmethod
     def polycarbonate_cwiklak2024(cls, failure_strain: float = 0.025,
@@ -99,14 +118,23 @@ class PlasticKinematic(IsotropicElastic):
 
 
 @njit(cache=True)
+def failed_update(K, de, sigma):
+    """A failed point: no deviatoric stress, no tension; the pressure follows the volumetric
+    increment, mean stress = min(mean + K tr(D dt), 0)."""
+    mean = min((sigma[0] + sigma[1] + sigma[2]) / 3.0 + K * (de[0] + de[1] + de[2]), 0.0)
+    for i in range(3):
+        sigma[i] = mean
+        sigma[i + 3] = 0.0
+
+
+@njit(cache=True)
 def update(params, F_new, F_old, dt, sigma, hist):
     """One plastic-kinematic step at one point (in place on sigma, hist); see the docstring."""
-    if hist[3] != 0.0:
-        for i in range(6):
-            sigma[i] = 0.0
-        return
     G = params[0]; K = params[1]; sy0 = params[2]; Ep = params[3]; beta = params[4]
     de, q, jm = kinematics(F_new, F_old)
+    if hist[FAILED] != 0.0:
+        failed_update(K, de, sigma)
+        return
     rotate_voigt(q, sigma, 0)
     rotate_voigt(q, hist, 4)
     tr = de[0] + de[1] + de[2]
@@ -139,10 +167,9 @@ def update(params, F_new, F_old, dt, sigma, hist):
     hist[0] = ep + d
     hist[1] += jm * 1.5 * d * sn
     hist[2] += jm * syn * d
-    if hist[0] >= params[5]:
-        hist[3] = 1.0
-        for i in range(6):
-            sigma[i] = 0.0
+    if hist[0] >= (hist[FAILURE_STRAIN] if hist[FAILURE_STRAIN] > 0.0 else params[5]):
+        hist[FAILED] = 1.0
+        failed_update(K, (0.0, 0.0, 0.0), sigma)
 
 
 @njit(parallel=True, cache=True)

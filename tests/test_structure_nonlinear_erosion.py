@@ -84,7 +84,7 @@ def test_polycarbonate_bar_tears_and_erodes_with_energy_balance():
     L = 12e-3
     s, cs = build(box_mesh(12, 1, 1, L, 1e-3, 1e-3), {"solid": PC}, element="hex1")
     c = cs["solid"]
-    er = Erosion(s, c, min_failed_fraction=0.5)
+    er = Erosion(s, c)
     v = np.zeros((s.n_nodes, 3))
     v[:, 0] = -120.0 * np.cos(np.pi * s.X[:, 0] / L)
     s.set_state(v=v)
@@ -105,8 +105,7 @@ def test_polycarbonate_bar_tears_and_erodes_with_energy_balance():
         assert wp_now >= wp - 1e-12 * e0
         wp = wp_now
     assert len(er.eroded) >= 1 and er.kinetic_loss > 0 and er.internal_loss > 0   # torn
-    dead = np.repeat(c.alive == 0, c.n_qp).reshape(c.w.shape)
-    assert np.all((c.hist[:, 3].reshape(c.w.shape) > 0).mean(axis=1)[dead[:, 0]] >= 0.5)
+    assert np.all(er.stations.cut(er.failed_points())[c.alive == 0])   # cut through
     assert worst < 0.01, worst
     assert abs(er.eroded_mass / (PC.rho * 1e-9 * len(er.eroded)) - 1) < 1e-12
     assert abs(s.node_mass.sum() / (PC.rho * 1e-9 * (12 - len(er.eroded))) - 1) < 1e-12

@@ -1,6 +1,6 @@
 """The ballistic limit (coupling.threshold): the criterion grammar, bad input, and a k-section on
 two workers for the puncture speed of the coarse polycarbonate plate of tests/helpers.py (within
-60 us it punctures at 200 m/s and not at 100 m/s): the bracket ends are runs on either
+60 us it punctures at 140 m/s and not at 40 m/s): the bracket ends are runs on either
 side of the criterion, no wider than the tolerance, reached in fewer rounds than bisection."""
 import argparse
 import json
@@ -21,7 +21,7 @@ SUMMARY = {"punctured": True, "peak_force_N": 2.0e5, "first_erosion_s": None, "s
 @pytest.fixture(scope="module")
 def limit(client, tmp_path_factory):
     out = tmp_path_factory.mktemp("limit")
-    return out, find_threshold(CASE, "projectile.velocity=100:200", "punctured", out, tol=5,
+    return out, find_threshold(CASE, "projectile.velocity=40:140", "punctured", out, tol=5,
                                sets=SETS, client=client, progress=False)
 
 
@@ -85,13 +85,13 @@ def test_interior_points_k_section():
 def test_limit_bracketed_by_runs_either_side(limit):
     out, r = limit
     lo, hi = r["bracket"]
-    assert 100 <= lo < hi <= 200 and hi - lo <= 5 and r["value"] == hi
+    assert 40 <= lo < hi <= 140 and hi - lo <= 5 and r["value"] == hi
     by_value = {run["value"]: run for run in r["runs"]}
-    for value, punctured in ((lo, False), (hi, True), (100, False), (200, True)):
+    for value, punctured in ((lo, False), (hi, True), (40, False), (140, True)):
         s = json.loads((out / "runs" / by_value[value]["id"] / "summary.json").read_text())
         assert s["status"] == "completed" and s["punctured"] is punctured
         assert s["inputs"]["projectile"]["velocity"] == pytest.approx(value)
-    # k-section with 2 workers: (200 - 100) / 3^3 = 3.7 <= 5 after 3 rounds of 2 (bisection: 5)
+    # k-section with 2 workers: (140 - 40) / 3^3 = 3.7 <= 5 after 3 rounds of 2 (bisection: 5)
     assert r["workers"] == 2 and r["rounds"] == 3 and len(r["runs"]) == 2 + 3 * 2
     assert json.loads((out / "threshold.json").read_text()) == json.loads(json.dumps(r))
     assert (out / "threshold.png").stat().st_size > 5_000
@@ -100,7 +100,7 @@ def test_limit_bracketed_by_runs_either_side(limit):
 def test_rerun_reuses_the_runs(limit, client):
     out, r = limit
     mtimes = sorted(p.stat().st_mtime_ns for p in out.glob("runs/*/summary.json"))
-    again = find_threshold(CASE, "projectile.velocity=100:200", "punctured", out, tol=5, sets=SETS,
+    again = find_threshold(CASE, "projectile.velocity=40:140", "punctured", out, tol=5, sets=SETS,
                            client=client, progress=False)
     assert again["bracket"] == r["bracket"]
     assert sorted(p.stat().st_mtime_ns for p in out.glob("runs/*/summary.json")) == mtimes
@@ -113,9 +113,9 @@ def test_criterion_must_fail_at_lo_and_hold_at_hi(limit, client, tmp_path):
     lo, hi = r["bracket"]
     with pytest.raises(ValueError, match=f"fails at HI: projectile.velocity = {lo:g}, expected it "
                                          "to hold there \\(raise HI\\)"):
-        find_threshold(CASE, f"projectile.velocity=100:{lo!r}", "punctured", out, sets=SETS, client=client)
+        find_threshold(CASE, f"projectile.velocity=40:{lo!r}", "punctured", out, sets=SETS, client=client)
     with pytest.raises(ValueError, match="holds at LO: projectile.velocity = .*\\(lower LO\\)"):
-        find_threshold(CASE, f"projectile.velocity={hi!r}:200", "punctured", out, sets=SETS, client=client)
+        find_threshold(CASE, f"projectile.velocity={hi!r}:140", "punctured", out, sets=SETS, client=client)
 
 
 def test_command_prints_the_limit(limit, client, capsys):
@@ -123,7 +123,7 @@ def test_command_prints_the_limit(limit, client, capsys):
     out, r = limit
     p = argparse.ArgumentParser(prog="birdstrike")
     threshold.register(p.add_subparsers())
-    args = p.parse_args(["threshold", CASE, "--vary", "projectile.velocity=100:200", "--until",
+    args = p.parse_args(["threshold", CASE, "--vary", "projectile.velocity=40:140", "--until",
                          "punctured", "--tol", "5", "--scheduler", client.scheduler.address,
                          "--quiet", "--out", str(out),
                          *sum((["--set", s] for s in SETS), [])])
