@@ -175,3 +175,18 @@ def test_cli_and_render_at(runs, tmp_path, capsys):
     assert str(tmp_path / "rep" / "report.html") in capsys.readouterr().out
     path = render.render_at(runs["tube"][0], 2e-4, tmp_path / "at.png", size=(1024, 640))
     assert iio.imread(path).shape[:2] == (640, 1024)
+
+
+def test_every_built_in_case_fixes_its_camera():
+    """Each case file sets the report's camera (position, focal point, up), and the camera looks
+    at the impact from the bird's side: the focal point lies in front of the target (within
+    half a metre of the origin, where every case puts its impact point) and the camera is not
+    on the line of flight (the up vector is not along the view)."""
+    from coupling.config import builtin_cases
+    for name in builtin_cases():
+        rep = load_case(name, [])[0].report
+        pos, focal, up = (np.array(v, float) for v in (rep.camera_position, rep.camera_focal_point,
+                                                      rep.camera_up))
+        assert len(pos) == len(focal) == len(up) == 3, name
+        view = (focal - pos) / np.linalg.norm(focal - pos)
+        assert np.linalg.norm(focal) < 0.5 and abs(view @ up) < 0.9 * np.linalg.norm(up), name
