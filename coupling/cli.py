@@ -21,6 +21,7 @@ from projectile.solver import Divergence
 
 from . import structure_cli, sweep, threads, threshold, validate
 from .config import builtin_cases, load_case
+from .outputs import existing_parent
 from .report import register as register_report
 from .report import write_report
 from .run import Interrupted, resume_case, run_case
@@ -83,6 +84,7 @@ def _common(p):
 def parser():
     p = argparse.ArgumentParser(prog="birdstrike", description="Bird-strike simulation: an SPH bird "
                                 "substitute striking a target (SI units throughout).")
+    p.set_defaults(out=None)                  # subcommands without --out
     sub = p.add_subparsers(dest="command", required=True)
     c = sub.add_parser("cases", help="list the built-in cases")
     c.set_defaults(func=_cases)
@@ -107,6 +109,8 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     try:
+        if args.out:                            # every subcommand's --out, before any work
+            existing_parent(args.out)
         return args.func(args)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -128,6 +128,16 @@ def write_lines(path: Path, lines):
             writer.writerows([[k, f"{a:.9g}", f"{b:.9g}"] for a, b in zip(sv, wv)])
 
 
+def existing_parent(out) -> None:
+    """The command line's ``--out``: a one-line error when the folder it would go in does not
+    exist (a mistyped path is refused before any work, instead of a new tree of folders; the
+    Python API creates missing parents, as ``Path.mkdir(parents=True)`` does)."""
+    parent = Path(out).absolute().parent
+    if not parent.is_dir():
+        raise ValueError(f"--out {out}: the folder {parent} does not exist, expected --out in an "
+                         "existing folder (create it first)")
+
+
 def output_folder(out, holds: str = "the run's outputs") -> Path:
     """An output folder, created if new; a one-line error when it cannot be written."""
     out = Path(out)

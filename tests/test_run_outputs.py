@@ -100,6 +100,18 @@ def test_out_that_is_a_file(tmp_path, capsys):
     assert f.read_text() == "mine\n"
 
 
+@pytest.mark.parametrize("command", [["run", CASE, "--quiet"], ["mesh", "tube"],
+                                     ["sweep", CASE, "--vary", "projectile.velocity=[100,150]"]])
+def test_out_under_a_missing_folder(tmp_path, capsys, command):
+    """A mistyped --out (its folder does not exist) is refused before any work, nothing made."""
+    out = tmp_path / "no_such" / ("x.msh" if command[0] == "mesh" else "x")
+    rc = cli.main([*command, "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err == (f"error: --out {out}: the folder {out.parent} does not exist, "
+                               "expected --out in an existing folder (create it first)")
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_out_not_writable(tmp_path, capsys):
     ro = tmp_path / "ro"
