@@ -11,8 +11,12 @@ Elements", sec. 4.9, Box 4.3; Bathe 2014, sec. 6.2.3)
     f_a = sum_qp P dN_a/dX w,                           (nodal internal force)
 
 so a rigid rotation (F = R, sigma = 0) gives no force, and membrane stiffening of a thin plate
-at deflections of many thicknesses follows from F. Elements are computed in parallel (numba
-``prange``) into per-element force blocks, then scattered serially (deterministic sums).
+at deflections of many thicknesses follows from F. The library's models (Johnson-Cook,
+plastic-kinematic, Prony, Mooney-Rivlin) run all of it in one pass per element
+(``element_loop``: reference-element gradients times each point's inverse Jacobian, the
+material's point update inline, per-element force blocks summed per node in element order).
+Any other model with ``update_batch`` runs the unfused path below: F of every point, the batch
+update, P and the element forces from the stored gradients dN/dX, then a serial scatter.
 
 Energy: the internal work per unit reference volume is integrated at every point with the
 trapezoidal rule, dW = (P_old + P_new) : (F_new - F_old) / 2, which is exactly the work of the
@@ -41,6 +45,7 @@ import numpy as np
 from numba import njit, prange
 from scipy.sparse.linalg import eigsh
 
+from . import element_loop
 from .linear_elastic import ElasticMaterial
 
 # hist column of each model's dissipated energy density (J/m^3 of reference volume)
@@ -165,9 +170,12 @@ class LargeDeformation:
 
     State (numpy arrays, per quadrature point k = e * nqp + q): ``F`` (n, 3, 3), ``sigma``
     (n, 6) Cauchy Voigt, ``hist`` (n, n_history), ``P`` (n, 3, 3) first Piola, ``wint`` (n,)
-    internal work per reference volume; per element ``alive`` (nel,) uint8 (erosion)."""
+    internal work per reference volume; per element ``alive`` (nel,) uint8 (erosion).
+    ``fused=False`` runs the unfused path even for a model the fused loop knows (tests,
+    benchmarks)."""
 
-    def __init__(self, structure, region: str, material, name: str | None = None):
+    def __init__(self, structure, region: str, material, name: str | None = None,
+                 fused: bool = True):
         for attr in ("params", "n_history", "update_batch", "rho"):
             if not hasattr(material, attr):
                 raise ValueError(f"large_deformation.material = {type(material).__name__}: "
@@ -180,20 +188,29 @@ class LargeDeformation:
         self.structure, self.region, self.material = structure, region, material
         self.name = name or region
         self.elements = np.asarray(structure.mesh.region(region))
-        self.dN, self.w, self.conn = structure.quadrature_data(region)
+        self.params = np.ascontiguousarray(material.params(), dtype=np.float64)
+        self.material_id = element_loop.material_id(material) if fused else -1
+        if self.material_id >= 0:
+            b = structure.disc.region_basis(self.elements, vector=False)
+            self.G, self.GT, self.M = element_loop.reference_gradients(b)
+            self.w = np.ascontiguousarray(b.dx)
+            self.conn = np.ascontiguousarray(b.element_dofs.T)
+            self.nodes, self.node_ptr, self.node_entries = element_loop.node_lists(self.conn)
+        else:
+            self.dN, self.w, self.conn = structure.quadrature_data(region)
+            self._update = material.update_batch
         ne, nq = self.w.shape
         self.n_elements, self.n_qp = ne, nq
         n = ne * nq
-        self.params = np.ascontiguousarray(material.params(), dtype=np.float64)
-        self._update = material.update_batch
         self.alive = np.ones(ne, dtype=np.uint8)
         self.F = np.tile(np.eye(3), (n, 1, 1))
-        self._F_new = self.F.copy()
+        self._F_new = self.F.copy() if self.material_id < 0 else None
         self.P = np.zeros((n, 3, 3))
         self.sigma = np.zeros((n, 6))
         self.hist = np.zeros((n, material.n_history))
         self.wint = np.zeros(n)
-        self._fe = np.zeros((ne, self.conn.shape[1], 3))
+        nn = self.conn.shape[1]
+        self._fe = np.zeros((ne, 3, nn) if self.material_id >= 0 else (ne, nn, 3))
         self.dissipation_column = DISSIPATION_COLUMN.get(type(material).__name__)
         self.plastic_strain_column = PLASTIC_STRAIN_COLUMN.get(type(material).__name__)
         self._dt0 = None
@@ -202,6 +219,9 @@ class LargeDeformation:
     # -- ForceContributor ---------------------------------------------------------------
     def add_force(self, u, v, dt, f_int) -> None:
         """Add the region's nodal internal forces at displacement u (flat) into f_int."""
+        if self.material_id >= 0:
+            element_loop.run_fused(self, u, float(dt), f_int)
+            return
         deformation_gradients(u, self.conn, self.dN, self.alive, self._F_new)
         self._update(self.params, self._F_new, self.F, float(dt), self.sigma, self.hist)
         piola_forces(self._F_new, self.F, self.sigma, self.dN, self.w, self.alive, self.P,
@@ -226,7 +246,8 @@ class LargeDeformation:
             self.sigma[pts] = 0.0
             self.P[pts] = 0.0
             self.F[pts] = np.eye(3)
-            self._F_new[pts] = np.eye(3)
+            if self._F_new is not None:
+                self._F_new[pts] = np.eye(3)
 
     def element_values(self, per_point) -> np.ndarray:
         """Integral over each element of a per-point density (per reference volume), (nel,)."""

@@ -147,8 +147,26 @@ def _factors(x):
 
 
 @njit(cache=True)
+def step_factors(params, dt):
+    """The factors of ``_factors(dt / tau_i)`` of every branch, (N, 5): the same at every point
+    of a step, so a batch computes them once."""
+    N = int(params[3])
+    out = np.empty((N, 5))
+    for i in range(N):
+        ex, gam, phi_x2, e1sq_x, e2 = _factors(dt / params[4 + N + i])
+        out[i, 0] = ex; out[i, 1] = gam; out[i, 2] = phi_x2; out[i, 3] = e1sq_x; out[i, 4] = e2
+    return out
+
+
+@njit(cache=True)
 def update(params, F_new, F_old, dt, sigma, hist):
-    """One Prony step at one point (in place on sigma, hist); see the module docstring.
+    """One Prony step at one point (in place on sigma, hist); see the module docstring."""
+    update_prepared(params, step_factors(params, dt), F_new, F_old, sigma, hist)
+
+
+@njit(cache=True)
+def update_prepared(params, fac, F_new, F_old, sigma, hist):
+    """``update`` with the step's branch factors ``fac = step_factors(params, dt)``.
 
     Dissipation of branch i over the step, with a = rotated h_i(n), c = deviatoric De, x = dt/tau:
     2 G_i c:c phi/x^2 + a:c E1^2/x + a:a E2 / (2 G_i), the exact integral of h:h/(2 G_i tau)."""
@@ -175,8 +193,7 @@ def update(params, F_new, F_old, dt, sigma, hist):
     for i in range(N):
         k = 1 + 6 * i
         Gi = G0 * params[4 + i]
-        tau = params[4 + N + i]
-        ex, gam, phi_x2, e1sq_x, e2 = _factors(dt / tau)
+        ex = fac[i, 0]; gam = fac[i, 1]; phi_x2 = fac[i, 2]; e1sq_x = fac[i, 3]; e2 = fac[i, 4]
         a0 = hist[k]; a1 = hist[k + 1]; a2 = hist[k + 2]
         a3 = hist[k + 3]; a4 = hist[k + 4]; a5 = hist[k + 5]
         if Gi > 0.0:
@@ -198,5 +215,6 @@ def update(params, F_new, F_old, dt, sigma, hist):
 @njit(parallel=True, cache=True)
 def update_batch(params, F_new, F_old, dt, sigma, hist):
     """``update`` over n points: F_new, F_old (n,3,3), sigma (n,6), hist (n, 1+6N), in place."""
+    fac = step_factors(params, dt)
     for i in prange(F_new.shape[0]):
-        update(params, F_new[i], F_old[i], dt, sigma[i], hist[i])
+        update_prepared(params, fac, F_new[i], F_old[i], sigma[i], hist[i])

@@ -1,0 +1,84 @@
+"""The fused element loop (``structure.element_loop``) against the unfused path (stored
+gradients dN/dX, the material's ``update_batch``, serial scatter): the two must agree to
+round-off for every material, on distorted Hex1 and Hex2 elements, through yielding, failure
+and the killing of elements, in forces, stress, history and internal work."""
+import numpy as np
+import pytest
+
+from structure.element_loop import reference_gradients
+from structure.explicit import Structure
+from structure.johnson_cook import JohnsonCook
+from structure.large_deformation import LargeDeformation
+from structure.mooney_rivlin import MooneyRivlin
+from structure.polycarbonate import PlasticKinematic
+from structure.prony import Prony
+
+from helpers import box_mesh
+
+pytestmark = pytest.mark.usefixtures("one_thread")
+
+L = (1e-2, 2e-2, 3e-3)
+MATERIALS = {
+    "johnson_cook": (JohnsonCook.aluminium_2024_t3(), 0.02),
+    "polycarbonate": (PlasticKinematic.polycarbonate_cwiklak2024(), 0.06),
+    "prony": (Prony.tpu_krystalflex_pe499(), 0.3),
+    "mooney_rivlin": (MooneyRivlin.gasket_zhou2019(), 0.5),
+}
+
+
+def distorted_box():
+    mesh = box_mesh(3, 2, 2, *L)
+    rng = np.random.default_rng(1)
+    mesh.points[:] += 0.08 * 5e-3 * rng.uniform(-1, 1, mesh.points.shape) * np.array([1, 1, 0.3])
+    return mesh
+
+
+def test_reference_gradients_times_inverse_jacobian_are_the_gradients():
+    """dN/dX = G M on distorted Hex2 elements, as scikit-fem's own gradients to round-off."""
+    mesh = distorted_box()
+    s = Structure(mesh, {"solid": MATERIALS["johnson_cook"][0]}, element="hex2")
+    elements = np.asarray(mesh.region("solid"))
+    dN, _, _ = s.disc.quadrature_data(elements)
+    G, _, M = reference_gradients(s.disc.region_basis(elements, vector=False))
+    G = G[:, :, :dN.shape[2]]                                   # padded node axis
+    assert np.abs(np.einsum("qia,eqij->eqaj", G, M) - dN).max() < 1e-12 * np.abs(dN).max()
+
+
+@pytest.mark.parametrize("element", ["hex1", "hex2"])
+@pytest.mark.parametrize("name", sorted(MATERIALS))
+def test_fused_loop_equals_unfused_path(name, element):
+    """40 steps of a growing bending-and-stretching field with a rotation (plastic models yield,
+    polycarbonate fails at some points), two elements killed half way: forces, sigma, hist, P,
+    wint and the energies of the two paths agree to round-off (at the live points: the unfused
+    path still updates the dead ones with zero increments, the fused loop skips them)."""
+    mat, amp = MATERIALS[name]
+    mesh = distorted_box()
+    s = Structure(mesh, {"solid": mat}, element=element)
+    fused = LargeDeformation(s, "solid", mat)
+    plain = LargeDeformation(s, "solid", mat, fused=False)
+    assert fused.material_id >= 0 and plain.material_id == -1
+    X = s.X
+    for k in range(1, 41):
+        t = k / 40
+        ang = 0.4 * t
+        R = np.array([[np.cos(ang), -np.sin(ang), 0], [np.sin(ang), np.cos(ang), 0], [0, 0, 1]])
+        x = X.copy()
+        x[:, 2] += amp * t * L[0] * (X[:, 0] / L[0]) ** 2
+        x[:, 0] *= 1 + 0.5 * amp * t
+        u = (x @ R.T - X).ravel()
+        fa, fb = np.zeros(3 * s.n_nodes), np.zeros(3 * s.n_nodes)
+        fused.add_force(u, 0 * u, 1e-6, fa)
+        plain.add_force(u, 0 * u, 1e-6, fb)
+        scale = np.abs(fb).max()
+        assert np.abs(fa - fb).max() <= 1e-9 * scale
+        if k == 20:
+            fused.kill([0, 5])
+            plain.kill([0, 5])
+    live = np.repeat(fused.alive == 1, fused.n_qp)    # dead points: the fused loop skips them
+    for a in ("sigma", "hist", "P", "wint", "F"):
+        va, vb = getattr(fused, a)[live], getattr(plain, a)[live]
+        assert np.abs(va - vb).max() <= 1e-8 * max(np.abs(vb).max(), 1e-300), a
+    assert abs(fused.energy() - plain.energy()) <= 1e-9 * abs(plain.energy())
+    assert abs(fused.dissipation() - plain.dissipation()) <= 1e-8 * max(plain.energy(), 1e-300)
+    if name in ("johnson_cook", "polycarbonate"):
+        assert fused.dissipation() > 0
