@@ -208,6 +208,11 @@ def report_fit(geometry, info) -> None:
     """One line on stderr: how far ``projectile.fit`` moved the given dimension to carry the mass."""
     if not geometry.fit:
         return
+    if geometry.fit == "density":
+        print(f"projectile.fit = 'density': {geometry.density:.4g} kg/m^3 carries {geometry.mass:.4g} kg in "
+              f"D {geometry.diameter:.4g} m x L {geometry.length:.4g} m (the EOS starts at this density)",
+              file=sys.stderr)
+        return
     key, given, made = (("length", geometry.length, info["length_m"]) if geometry.fit == "length"
                         else ("diameter", geometry.diameter, info["diameter_m"]))
     print(f"projectile.fit = {geometry.fit!r}: {key} {given:.4g} m -> {made:.4g} m ({made / given - 1:+.1%}) to "

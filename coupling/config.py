@@ -229,12 +229,20 @@ class CaseConfig:
 
 
 # ---------------------------------------------------------------------------------------------
+RHO0_TOLERANCE = 1e-3   # EOS rho0 against the bird's density: 0.1 % is a 2 MPa start (c 1480 m/s)
+
+
 def _eos(data: dict, density: float):
     data = dict(data)
     kind = data.pop("kind", None)
     if kind not in EOS_CHOICES:
         raise ValueError(f"projectile.eos.kind = {kind!r}: expected one of {EOS_CHOICES}")
     data.setdefault("rho0", density)
+    if is_number(data["rho0"]) and abs(data["rho0"] / density - 1) > RHO0_TOLERANCE:
+        raise ValueError(f"projectile.eos.rho0 = {data['rho0']!r} kg/m^3: the bird starts at {density:.6g} "
+                         "kg/m^3 (projectile.density, or mass / volume with fit = 'density'), expected "
+                         "the EOS reference density equal to it (leave rho0 out), not a bird that "
+                         "starts compressed or stretched")
     if kind == "linear":
         return build(Polynomial, data, "projectile.eos")
     if kind == "cubic":

@@ -3,9 +3,11 @@ flat-ended cylinder and sphere, on a simple cubic lattice.
 
 Mass and density are honoured exactly: every particle carries m = M / N and starts at rho0, so the
 particle volume is V_p = M / (N rho0). The shape is first fitted to the volume M / rho0
-(``fit = "length"``, the default, keeps the diameter, which sets the steady force rho0 A u0^2, and
-solves for the length; ``fit = "scale"`` scales diameter and length together; without ``fit`` the
-given mass must lie within 20 % of rho0 times the given shape's volume), then the lattice spacing is chosen
+(``fit = "length"`` keeps the diameter, which sets the steady force rho0 A u0^2, and solves for
+the length; ``fit = "scale"`` scales diameter and length together; ``fit = "density"`` keeps both
+dimensions and takes the bird's density from the weighed mass, rho0 = M / V, a bird as measured;
+without ``fit`` the given mass must lie within 20 % of rho0 times the given shape's volume),
+then the lattice spacing is chosen
 so that the count is as near the request as the lattice allows, and the lattice is finally scaled
 by (V_p / dx^3)^(1/3) (within a few per cent of one) so that its number density is exactly
 rho0 / m. The effective diameter and length are reported.
@@ -20,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 SHAPES = ("capsule", "cylinder", "sphere")
-FITS = ("length", "scale")
+FITS = ("length", "scale", "density")
 MIN_PARTICLES = 100          # about five particles across the diameter of an L/D = 2 bird
 MASS_TOLERANCE = 0.2         # given mass against rho V of the given dimensions, without ``fit``
 
@@ -67,11 +69,13 @@ class BirdGeometry:
             raise ValueError(f"projectile.mass = {self.mass!r} kg: with diameter {self.diameter} m and length "
                              f"{self.length} m it implies {implied:.3g} kg/m^3 against density {self.density} "
                              "kg/m^3, expected consistent SI units (kg, m, kg/m^3; grams or mm given?)")
+        if self.fit == "density":            # the weighed bird: the given density gives way to M / V
+            object.__setattr__(self, "density", implied)
         off = implied / self.density - 1
         if self.shape != "sphere" and not self.fit and abs(off) > MASS_TOLERANCE:
             raise ValueError(f"projectile.mass = {self.mass!r} kg: {off:+.0%} off the mass of the given diameter, "
                              f"length and density ({self.mass / (1 + off):.4g} kg), expected them within "
-                             f"{MASS_TOLERANCE:.0%} or projectile.fit = 'length' or 'scale' to say which to adjust")
+                             f"{MASS_TOLERANCE:.0%} or projectile.fit = 'length', 'scale' or 'density' to say which to adjust")
         if self.shape == "capsule" and self.fit == "scale" and self.length < self.diameter:
             raise ValueError(f"projectile.length = {self.length} m: a capsule needs length >= diameter")
 

@@ -28,6 +28,20 @@ def test_fit_length_keeps_the_diameter():
     assert shape_volume("capsule", 0.106, info["length_m"] / info["lattice_scale"]) * 950 == pytest.approx(1.81)
 
 
+def test_fit_density_keeps_the_dimensions_of_the_weighed_bird():
+    """[Zhou2019]'s gelatine as weighed: D 25 mm x L 50 mm, 26.2 g: the bird keeps its nominal
+    size and takes rho0 = M / V = 1067 kg/m^3 (the EOS card's 968 would need L = 55.6 mm)."""
+    g = BirdGeometry(shape="cylinder", mass=0.0262, density=968.0, diameter=0.025, length=0.05,
+                     count=1500, fit="density")
+    assert g.density == pytest.approx(0.0262 / shape_volume("cylinder", 0.025, 0.05), rel=1e-14)
+    assert g.density == pytest.approx(1067.5, abs=0.1)
+    pts, info = generate(g)
+    assert info["particle_mass_kg"] * len(pts) == pytest.approx(0.0262, rel=1e-14)
+    assert info["spacing_m"] ** 3 * g.density == pytest.approx(info["particle_mass_kg"], rel=1e-12)
+    assert info["diameter_m"] == pytest.approx(0.025, rel=0.03)
+    assert info["length_m"] == pytest.approx(0.05, rel=0.03)
+
+
 def test_spacing_request():
     g = BirdGeometry(mass=1.0, density=950.0, diameter=0.097, length=0.19, spacing=0.006)
     pts, info = generate(g)
