@@ -1,6 +1,7 @@
 """`birdstrike mesh` and `birdstrike modal` subcommands (structure side of the CLI).
 
     birdstrike mesh NAME --out FILE.msh [--set key=value ...]
+    birdstrike mesh FILE.step --thickness T --out FILE.msh [--set key=value ...]   (.stp, .iges, .igs)
     birdstrike modal [TARGET|FILE.msh] [--set key=value ...] [--material region=name ...]
                      [--fixed GROUP ...] [--modes N] [--json] [--update] [--vtu DIR] [--png DIR]
 
@@ -27,8 +28,11 @@ def _kv(items, what):
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("mesh", help="build a target mesh and write it (.msh, .vtu ...)")
-    p.add_argument("name", help="tube, bolted_plate, laminate, polycarbonate_plate, rigid_plate")
+    p.add_argument("name", help="tube, bolted_plate, laminate, polycarbonate_plate, rigid_plate, "
+                   "windshield, or a STEP/IGES file (.step, .stp, .iges, .igs) of a panel")
     p.add_argument("--out", required=True, help="output file (.msh keeps physical groups)")
+    p.add_argument("--thickness", type=float, metavar="T",
+                   help="panel thickness [m] of a STEP/IGES surface (a solid: its own by default)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="builder parameter, e.g. --set n_circ=24 --set axial_size=0.05")
     p.set_defaults(func=mesh_command)
@@ -56,9 +60,13 @@ def mesh_command(args) -> int:
     import meshes
     from meshes.target import check_mesh_path
     check_mesh_path(args.out)
-    m = meshes.build(args.name, **_kv(args.set, "set"))
+    params = _kv(args.set, "set") | ({} if args.thickness is None else {"thickness": args.thickness})
+    cad = args.name.lower().endswith(meshes.CAD_SUFFIXES)
+    m = meshes.load_cad(args.name, **params) if cad else meshes.build(args.name, **params)
     meshes.write_msh(m, args.out)
     print(m.summary())
+    if "axis" in m.info and cad:
+        print(f"thickness axis (target.mass_scaling_axis): {[round(a, 6) for a in m.info['axis']]}")
     print(f"wrote {args.out}")
     return 0
 

@@ -2,7 +2,7 @@
 
 SI units everywhere (m). Every builder returns a :class:`TargetMesh` (linear hexahedra with
 volume, surface and point physical groups); :func:`load` accepts a built-in name or a user's
-``.msh`` with the same physical-group names.
+``.msh`` with the same physical-group names, or a STEP/IGES panel (``meshes.step_import``).
 """
 from __future__ import annotations
 
@@ -10,11 +10,14 @@ import inspect
 import os
 
 from .plates import bolted_plate, laminate, perimeter_holes, polycarbonate_plate, rigid_plate
+from .step_import import CAD_SUFFIXES, load_cad, step_panel
 from .target import TargetMesh, merge, read_msh, write_msh
 from .tube import tube
+from .windshield import windshield
 
 BUILDERS = {"tube": tube, "bolted_plate": bolted_plate, "laminate": laminate,
-            "polycarbonate_plate": polycarbonate_plate, "rigid_plate": rigid_plate}
+            "polycarbonate_plate": polycarbonate_plate, "rigid_plate": rigid_plate,
+            "windshield": windshield}
 
 
 def _coerce(value: str, default):
@@ -56,8 +59,11 @@ def build(name: str, **params) -> TargetMesh:
 
 
 def load(name_or_path: str | os.PathLike, **params) -> TargetMesh:
-    """A built-in target by name, or a ``.msh`` file path."""
+    """A built-in target by name, a ``.msh`` file path, or a STEP/IGES panel (``step_panel``,
+    ``params`` its thickness, frame_width, size, flip, units)."""
     s = os.fspath(name_or_path)
+    if s.lower().endswith(CAD_SUFFIXES):
+        return load_cad(s, **params)
     if s.endswith(".msh") or os.path.sep in s:
         if params:
             raise ValueError(f"mesh file '{s}': --set parameters apply to built-in targets "
@@ -68,4 +74,4 @@ def load(name_or_path: str | os.PathLike, **params) -> TargetMesh:
 
 __all__ = ["TargetMesh", "BUILDERS", "build", "load", "read_msh", "write_msh", "merge",
            "tube", "bolted_plate", "laminate", "polycarbonate_plate", "rigid_plate",
-           "perimeter_holes"]
+           "perimeter_holes", "windshield", "step_panel", "load_cad"]

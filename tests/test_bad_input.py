@@ -163,6 +163,21 @@ def test_structure_target_errors(capsys, tmp_path, sets, expect):
      "tube.length = 6000.0 m: expected a length in m up to 20 (mm given?)"),
     (["mesh", "laminate", "--out", "{tmp}/l.msh", "--set", "glass_front=2.2"],
      "laminate.glass_front = 2.2 m: a layer thicker than the plate is long"),
+    # the parametric windshield [Cwiklak2024]
+    (["mesh", "windshield", "--out", "{tmp}/w.msh", "--set", "span=0"],
+     "windshield.span = 0.0 m: expected a positive length in m"),
+    (["mesh", "windshield", "--out", "{tmp}/w.msh", "--set", "radius_height=-2"],
+     "windshield.radius_height = -2.0 m: expected a positive length in m"),
+    (["mesh", "windshield", "--out", "{tmp}/w.msh", "--set", "span=800"],
+     "windshield.span = 800.0 m: expected a length in m up to 20 (mm given?)"),
+    (["mesh", "windshield", "--out", "{tmp}/w.msh", "--set", "radius_span=0.3"],
+     "windshield.radius_span = 0.3 m: too small for the 0.8 m chord, expected a radius of at least 0.4619 m"),
+    (["mesh", "windshield", "--out", "{tmp}/w.msh", "--set", "thickness=0"],
+     "windshield.thickness = 0.0 m: expected a positive length in m"),
+    (["mesh", "windshield", "--out", "{tmp}/w.msh", "--thickness", "4"],
+     "windshield.thickness = 4.0 m: a panel thicker than it is wide (0.6 m), expected a thickness in m (mm given?)"),
+    (["mesh", "windshield", "--out", "{tmp}/w.msh", "--set", "frame_width=0.35"],
+     "windshield.frame_width = 0.35 m: leaves no free span"),
 ])
 def test_mesh_command_errors(capsys, tmp_path, argv, expect):
     rc = cli.main([a.replace("{tmp}", str(tmp_path)) for a in argv])
@@ -186,3 +201,65 @@ def test_high_velocity_escape(capsys, tmp_path):
     rc, _ = error_of(capsys, CASE, "--out", str(tmp_path), "--set", "projectile.velocity=500", "--set",
                      "projectile.allow_high_velocity=true", "--set", "projectile.count=300", "--set", "time.max_steps=2")
     assert rc == 0
+
+
+def _cad_file(tmp, kind):
+    """A CAD file of the given kind in ``tmp``: missing, empty, garbage, a curve only, a surface."""
+    import gmsh
+    path = tmp / f"{kind}.step"
+    if kind == "empty":
+        path.write_bytes(b"")
+    elif kind == "garbage":
+        path.write_text("not a STEP file\n")
+    elif kind in ("curve", "surface"):
+        gmsh.initialize(interruptible=False)
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            occ = gmsh.model.occ
+            if kind == "curve":
+                occ.addLine(occ.addPoint(0, 0, 0), occ.addPoint(1, 0, 0))
+            else:
+                occ.addRectangle(-0.2, -0.15, 0, 0.4, 0.3)
+            occ.synchronize()
+            gmsh.write(str(path))
+        finally:
+            gmsh.finalize()
+    return path
+
+
+@pytest.mark.parametrize("kind,extra,expect", [
+    ("missing", ["--thickness", "0.004"], "mesh file '{f}': not found, expected an existing STEP or IGES file"),
+    ("empty", ["--thickness", "0.004"], "mesh file '{f}': empty (0 bytes), expected a STEP or IGES file"),
+    ("garbage", ["--thickness", "0.004"], "mesh file '{f}': unreadable by Gmsh's OpenCASCADE importer"),
+    ("curve", ["--thickness", "0.004"], "mesh file '{f}': no surface or solid (1 curves, 2 points), expected"),
+    ("surface", [], "mesh file '{f}': thickness not given: a surface has no thickness, expected --thickness T"),
+    ("surface", ["--thickness", "0"], "mesh file '{f}': thickness = 0.0 m: expected a positive length in m"),
+    ("surface", ["--thickness", "-0.004"], "mesh file '{f}': thickness = -0.004 m: expected a positive length"),
+    ("surface", ["--thickness", "4"], "mesh file '{f}': thickness = 4.0 m: not smaller than the panel"),
+    ("surface", ["--thickness", "0.004", "--set", "frame_width=0.5"],
+     "mesh file '{f}': frame_width = 0.5 m: leaves no free span"),
+    ("surface", ["--thickness", "0.004", "--set", "colour=red"], "step_panel.colour: unknown parameter"),
+])
+def test_cad_mesh_errors(capsys, tmp_path, kind, extra, expect):
+    """``birdstrike mesh FILE.step --thickness T``: a bad file or value is one line."""
+    f = _cad_file(tmp_path, kind)
+    rc = cli.main(["mesh", str(f), "--out", str(tmp_path / "p.msh"), *extra])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err.startswith("error: ") and "\n" not in err
+    assert expect.replace("{f}", str(f)) in err
+
+
+@pytest.mark.parametrize("sets,expect", [
+    (["target.mesh_params.radius_span=0.1"], "windshield.radius_span = 0.1 m: too small for the 0.8 m chord"),
+    (["target.mesh_params.thickness=-0.004"], "windshield.thickness = -0.004 m: expected a positive length in m"),
+    (["target.mesh='nowhere/panel.step'"], "mesh file 'nowhere/panel.step': not found"),
+    (["target.reactions.load_sensor_force_N.group='sensor_9'"],
+     "mesh group 'sensor_9': not a volume physical group of mesh 'windshield'"),
+])
+def test_windshield_case_errors(capsys, tmp_path, sets, expect):
+    args = ["cwiklak2024_windshield_50ms", "--out", str(tmp_path)]
+    for s in sets:
+        args += ["--set", s]
+    rc, err = error_of(capsys, *args)
+    assert rc == 2 and err.startswith("error: ") and "\n" not in err
+    assert expect in err
