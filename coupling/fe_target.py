@@ -97,7 +97,8 @@ class StructureTarget:
         self._bolts = [s.surface_nodes(g) for g in bolts]
         self._gauge_forces = dict(gauge_forces or {})
         self.columns = (list(self._gauges) + list(self._gauge_forces) + list(self._probes)
-                        + list(self._reactions) + (["bolt_shear_elongation_max_m"] if self._bolts else []))
+                        + list(self._reactions) + (["bolt_shear_elongation_max_m"] if self._bolts else [])
+                        + (["eroded_energy_J"] if self.erosion is not None else []))
         self._f = np.zeros((s.n_nodes, 3))
 
     def _groups(self, names):
@@ -198,12 +199,13 @@ class StructureTarget:
 
     def figures(self):
         """Erosion figures (when the target erodes): punctured, the first erosion's time [s],
-        the number and mass [kg] of the eroded elements."""
+        the number, mass [kg] and energy [J] (kinetic + internal) of the eroded elements."""
         e = self.erosion
         if e is None:
             return {}
         return dict(punctured=bool(e.eroded), first_erosion_s=self.first_erosion_s,
-                    eroded_elements=len(e.eroded), eroded_mass_kg=float(e.eroded_mass))
+                    eroded_elements=len(e.eroded), eroded_mass_kg=float(e.eroded_mass),
+                    eroded_energy_J=float(e.kinetic_loss + e.internal_loss))
 
     def vtk(self):
         """(points, cells, point data) of the structure's mesh for ParaView: the hexahedra's corner
@@ -232,4 +234,6 @@ class StructureTarget:
             n = self.normal
             slip = [np.linalg.norm((lambda m: m - (m @ n) * n)(s.u[nodes].mean(axis=0))) for nodes in self._bolts]
             out["bolt_shear_elongation_max_m"] = float(max(slip))
+        if self.erosion is not None:         # kinetic + internal energy the removed elements took
+            out["eroded_energy_J"] = self.erosion.kinetic_loss + self.erosion.internal_loss
         return out
