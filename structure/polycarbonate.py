@@ -61,7 +61,7 @@ class PlasticKinematic(IsotropicElastic):
     E_t: float | None = None              # tangent modulus, Pa (0 <= E_t < E)
     beta: float | None = None             # hardening parameter: 0 kinematic, 1 isotropic
     failure_strain: float | None = None   # effective plastic strain at failure (inf: none)
-    failure_size: float | None = None     # element size the failure strain belongs to, m
+    failure_size: float = 0.0             # element size the failure strain belongs to, m (0: any)
     localisation_strain: float = 0.0      # strain reached before the strain localises, -
 
     def __post_init__(self):
@@ -76,10 +76,9 @@ class PlasticKinematic(IsotropicElastic):
           lambda v: 0 <= v <= 1)
         c("failure_strain", self.failure_strain, "-",
           "a positive effective plastic failure strain (inf for none)", lambda v: v > 0)
-        if self.failure_size is not None:
-            c("failure_size", self.failure_size, "m",
-              "a positive reference element size of the failure strain (or none)",
-              lambda v: 0 < v < math.inf)
+        c("failure_size", self.failure_size, "m",
+          "a reference element size of the failure strain (0: no regularisation)",
+          lambda v: 0 <= v < math.inf)
         c("localisation_strain", self.localisation_strain, "-",
           f"a strain in [0, failure_strain = {self.failure_strain:g})",
           lambda v: 0 <= v < self.failure_strain)

@@ -17,7 +17,7 @@ a smaller one, floored at eps_loc.
 
 ``apply`` writes each quadrature point's regularised failure strain into the material's
 failure-strain history column (``PlasticKinematic``: column 10), from the elements' in-plane
-sizes (``through_thickness.Stations.in_plane_size``). A material without ``failure_size`` is
+sizes (``through_thickness.Stations.in_plane_size``). A material with ``failure_size = 0`` is
 left as it is (the card's strain everywhere). Units: SI.
 """
 from __future__ import annotations
@@ -34,9 +34,9 @@ def apply(contributor, in_plane_size: np.ndarray, column: int) -> np.ndarray | N
     """Write the regularised failure strain of each element's points into ``hist[:, column]``
     of ``contributor`` (a ``LargeDeformation`` of a material with ``failure_strain``,
     ``failure_size`` and ``localisation_strain``); returns the per-element strains, or None
-    when the material's ``failure_size`` is None (no regularisation)."""
+    when the material's ``failure_size`` is 0 (no regularisation)."""
     m = contributor.material
-    if m.failure_size is None:
+    if m.failure_size == 0:
         return None
     eps = failure_strain(m.failure_strain, m.localisation_strain, m.failure_size, in_plane_size)
     contributor.hist[:, column] = np.repeat(eps, contributor.n_qp)
