@@ -8,13 +8,17 @@ Two loadings, both with a fresh F per step (as the element loop would give):
   elastic  - small strain increments about a rotating, stretched state (no point yields);
   plastic  - every point is driven past yield at ~1e3 /s and keeps flowing (radial return +
              Newton on the rate term each step: the worst case).
-Run:  python benchmarks/bench_johnson_cook.py [--steps 50] [--threads 1]
-Timings on a shared machine vary: run it twice and take the better figure.
+``--baseline [REV]`` also times the kernel of git revision REV (default: the last one before
+the element-loop work) on the same loads, alternating old and new per step, and prints both
+with their ratio; every run prints its peak resident memory (ru_maxrss).
+Run:  python benchmarks/bench_johnson_cook.py [--steps 50] [--threads 1] [--baseline [REV]]
+Timings on a shared machine vary: compare old and new only within one run.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import time
 
 import numba
@@ -23,6 +27,7 @@ import numpy as np
 from structure.johnson_cook import JohnsonCook, update_batch
 
 GOAL = 2.0e6
+BASELINE_REV = "ec4455f"
 
 
 def plate_points(size: float = 0.005) -> tuple[int, str]:
@@ -39,9 +44,10 @@ def plate_points(size: float = 0.005) -> tuple[int, str]:
                        f"{n_el} Hex2 elements x 27 points")
 
 
-def run(n: int, steps: int, plastic: bool, seed: int = 0) -> float:
-    """Time ``steps`` batched updates; F_new = (I + L dt) F_old with a random strain direction and
-    spin per point (the F's are built outside the timed calls)."""
+def run(n: int, steps: int, plastic: bool, kernels: dict, seed: int = 0) -> dict:
+    """Time ``steps`` batched updates of each kernel in ``kernels`` (name -> update_batch), the
+    kernels alternating step by step on their own copies of the same state; F_new = (I + L dt)
+    F_old with a random strain direction and spin per point (built outside the timed calls)."""
     p = JohnsonCook.aluminium_2024_t3().params()
     dt = 5e-8
     rng = np.random.default_rng(seed)
@@ -58,18 +64,28 @@ def run(n: int, steps: int, plastic: bool, seed: int = 0) -> float:
         F_new = np.ascontiguousarray(np.eye(3) + 0.01 * D)
         update_batch(p, F_new, F_old, dt, sigma, hist)
         F_old = F_new
-    update_batch(p, F_old, F_old, dt, sigma.copy(), hist.copy())   # compile / warm
-    wall = 0.0
-    for _ in range(steps):
+    state = {k: (sigma.copy(), hist.copy()) for k in kernels}
+    for k, kern in kernels.items():
+        kern(p, F_old, F_old, dt, sigma.copy(), hist.copy())   # compile / warm
+    wall = {k: 0.0 for k in kernels}
+    for i in range(steps):
         F_new = np.ascontiguousarray(F_old + L @ F_old)
-        t0 = time.perf_counter()
-        update_batch(p, F_new, F_old, dt, sigma, hist)
-        wall += time.perf_counter() - t0
+        names = list(kernels) if i % 2 == 0 else list(kernels)[::-1]
+        for k in names:
+            t0 = time.perf_counter()
+            kernels[k](p, F_new, F_old, dt, *state[k])
+            wall[k] += time.perf_counter() - t0
         F_old = F_new
-    frac = np.mean(hist[:, 3] > 0)
-    print(f"  {'plastic' if plastic else 'elastic'}: {steps} steps, {wall:.3f} s in the kernel, "
-          f"yielding in the last step: {100 * frac:.0f} % of points")
-    return n * steps / wall
+    frac = np.mean(state["new"][1][:, 3] > 0)
+    print(f"  {'plastic' if plastic else 'elastic'}: {steps} steps, yielding in the last step: "
+          f"{100 * frac:.0f} % of points")
+    if len(kernels) > 1:
+        s_new = state["new"][0]
+        for k in kernels:
+            if k != "new":
+                d = np.abs(state[k][0] - s_new).max() / max(np.abs(s_new).max(), 1e-300)
+                print(f"    largest stress difference {k} against new: {d:.1e} (relative)")
+    return {k: n * steps / v for k, v in wall.items()}
 
 
 def main():
@@ -78,6 +94,8 @@ def main():
     ap.add_argument("--points", type=int, default=0, help="override the point count")
     ap.add_argument("--threads", type=int, default=0, help="numba threads (default: all cores)")
     ap.add_argument("--size", type=float, default=0.005, help="element size of the plate mesh, m")
+    ap.add_argument("--baseline", nargs="?", const=BASELINE_REV, default=None, metavar="REV",
+                    help=f"also time git revision REV's kernel (default {BASELINE_REV})")
     a = ap.parse_args()
     n, how = plate_points(a.size)
     if a.points:
@@ -85,10 +103,22 @@ def main():
     print(f"Johnson-Cook batched kernel: {n} quadrature points ({how})")
     if a.threads:
         numba.set_num_threads(a.threads)
-    print(f"numba threads: {numba.get_num_threads()} (cores: {os.cpu_count()})")
+    load = os.getloadavg()
+    print(f"numba threads: {numba.get_num_threads()} (cores: {os.cpu_count()}; load average "
+          f"{load[0]:.2f} {load[1]:.2f})")
+    kernels = {"new": update_batch}
+    if a.baseline:
+        import baseline
+        kernels[f"old {a.baseline}"] = baseline.load(a.baseline, "structure",
+                                                     "johnson_cook").johnson_cook.update_batch
     for plastic in (False, True):
-        r = run(n, a.steps, plastic)
-        print(f"  updates/s: {r / 1e6:.2f} M   ratio to the 2 M/s goal: {r / GOAL:.2f}")
+        r = run(n, a.steps, plastic, kernels)
+        for k, v in r.items():
+            ratio = f", new / old {r['new'] / v:.2f}x" if k != "new" else ""
+            print(f"  {k:12s} updates/s: {v / 1e6:.2f} M   ratio to the 2 M/s goal: "
+                  f"{v / GOAL:.2f}{ratio}")
+    print(f"peak resident memory (ru_maxrss): "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ from . import johnson_cook, material_point, mooney_rivlin, polycarbonate, prony
 JOHNSON_COOK, PLASTIC_KINEMATIC, PRONY, MOONEY_RIVLIN = 0, 1, 2, 3
 MATERIALS = {johnson_cook.JohnsonCook: JOHNSON_COOK, polycarbonate.PlasticKinematic: PLASTIC_KINEMATIC,
              prony.Prony: PRONY, mooney_rivlin.MooneyRivlin: MOONEY_RIVLIN}
-_NO_WORK = np.zeros((0, 5))
+_NO_WORK = np.zeros((5, 0))
 CHUNKS_PER_THREAD = 4
 PAD = 4                   # G's node axis padded with zeros to whole 4-double vectors
 
@@ -94,55 +94,79 @@ def gather(nodes, ptr, entries, nn, fe, f_int):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
-def _dot3(x0, x1, x2, g):
-    """(x0 . g, x1 . g, x2 . g) over the padded length of g (vectorised: reassociated sums)."""
+def _grad_row(ue, G, q, k):
+    """sum_a ue[i, a] G[q, k, a] for i = 0, 1, 2 (vectorised: reassociated sums)."""
     s0 = 0.0; s1 = 0.0; s2 = 0.0
-    for a in range(g.shape[0]):
-        s0 += x0[a] * g[a]; s1 += x1[a] * g[a]; s2 += x2[a] * g[a]
+    for a in range(G.shape[2]):
+        g = G[q, k, a]
+        s0 += ue[0, a] * g; s1 += ue[1, a] * g; s2 += ue[2, a] * g
+    return s0, s1, s2
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _force(pm, GT, a):
+    """sum_r pm[i, r] GT[a, r] for i = 0, 1, 2: node a's force from the points' w P M^T."""
+    s0 = 0.0; s1 = 0.0; s2 = 0.0
+    for r in range(GT.shape[1]):
+        g = GT[a, r]
+        s0 += pm[0, r] * g; s1 += pm[1, r] * g; s2 += pm[2, r] * g
     return s0, s1, s2
 
 
 @njit(parallel=True, cache=True)
 def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, hist, P, wint,
                  fe, nchunk):
-    """One element pass (module docstring) over the live elements; dead ones get fe = 0."""
-    ne, nq, nn = M.shape[0], M.shape[1], conn.shape[1]
+    """One element pass (module docstring) over the live elements; dead ones get fe = 0. The
+    point's state goes to the material through small per-chunk copies (no array views in
+    the loop)."""
+    ne, nq, nn, nh = M.shape[0], M.shape[1], conn.shape[1], hist.shape[1]
     per = (ne + nchunk - 1) // nchunk
     for ch in prange(nchunk):
         ue = np.zeros((3, G.shape[2]))
-        Fn = np.empty((3, 3))
         pm = np.zeros((3, GT.shape[1]))
-        pm0 = pm[0]; pm1 = pm[1]; pm2 = pm[2]
+        Fn = np.empty((3, 3))
+        Fo = np.empty((3, 3))
+        sl = np.empty(6)
+        hl = np.empty(nh)
         for e in range(ch * per, min(ne, (ch + 1) * per)):
             if alive[e] == 0:
-                fe[e] = 0.0
+                for i in range(3):
+                    for a in range(nn):
+                        fe[e, i, a] = 0.0
                 continue
             for a in range(nn):
                 c = 3 * conn[e, a]
                 ue[0, a] = u[c]; ue[1, a] = u[c + 1]; ue[2, a] = u[c + 2]
-            u0 = ue[0]; u1 = ue[1]; u2 = ue[2]
             for q in range(nq):
                 k = e * nq + q
-                m = M[e, q]
-                g0 = G[q, 0]; g1 = G[q, 1]; g2 = G[q, 2]
-                h00, h10, h20 = _dot3(u0, u1, u2, g0)
-                h01, h11, h21 = _dot3(u0, u1, u2, g1)
-                h02, h12, h22 = _dot3(u0, u1, u2, g2)
+                h00, h10, h20 = _grad_row(ue, G, q, 0)
+                h01, h11, h21 = _grad_row(ue, G, q, 1)
+                h02, h12, h22 = _grad_row(ue, G, q, 2)
                 for j in range(3):
-                    Fn[0, j] = h00 * m[0, j] + h01 * m[1, j] + h02 * m[2, j]
-                    Fn[1, j] = h10 * m[0, j] + h11 * m[1, j] + h12 * m[2, j]
-                    Fn[2, j] = h20 * m[0, j] + h21 * m[1, j] + h22 * m[2, j]
+                    m0 = M[e, q, 0, j]; m1 = M[e, q, 1, j]; m2 = M[e, q, 2, j]
+                    Fn[0, j] = h00 * m0 + h01 * m1 + h02 * m2
+                    Fn[1, j] = h10 * m0 + h11 * m1 + h12 * m2
+                    Fn[2, j] = h20 * m0 + h21 * m1 + h22 * m2
                 Fn[0, 0] += 1.0; Fn[1, 1] += 1.0; Fn[2, 2] += 1.0
-                Fo = F[k]
-                s = sigma[k]
+                for i in range(3):
+                    for j in range(3):
+                        Fo[i, j] = F[k, i, j]
+                for i in range(6):
+                    sl[i] = sigma[k, i]
+                for i in range(nh):
+                    hl[i] = hist[k, i]
                 if mid == JOHNSON_COOK:
-                    johnson_cook.update(params, Fn, Fo, dt, s, hist[k])
+                    johnson_cook.update(params, Fn, Fo, dt, sl, hl)
                 elif mid == PLASTIC_KINEMATIC:
-                    polycarbonate.update(params, Fn, Fo, dt, s, hist[k])
+                    polycarbonate.update(params, Fn, Fo, dt, sl, hl)
                 elif mid == PRONY:
-                    prony.update_prepared(params, work, Fn, Fo, s, hist[k])
+                    prony.update_prepared(params, work, Fn, Fo, sl, hl)
                 else:
-                    mooney_rivlin.update(params, Fn, Fo, dt, s, hist[k])
+                    mooney_rivlin.update(params, Fn, Fo, dt, sl, hl)
+                for i in range(6):
+                    sigma[k, i] = sl[i]
+                for i in range(nh):
+                    hist[k, i] = hl[i]
                 f = Fn
                 c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
                 c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
@@ -153,36 +177,29 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
                 c20 = f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]
                 c21 = f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]
                 c22 = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
-                s00 = s[0]; s11 = s[1]; s22 = s[2]; s12 = s[3]; s02 = s[4]; s01 = s[5]
-                p00 = s00 * c00 + s01 * c10 + s02 * c20
-                p01 = s00 * c01 + s01 * c11 + s02 * c21
-                p02 = s00 * c02 + s01 * c12 + s02 * c22
-                p10 = s01 * c00 + s11 * c10 + s12 * c20
-                p11 = s01 * c01 + s11 * c11 + s12 * c21
-                p12 = s01 * c02 + s11 * c12 + s12 * c22
-                p20 = s02 * c00 + s12 * c10 + s22 * c20
-                p21 = s02 * c01 + s12 * c11 + s22 * c21
-                p22 = s02 * c02 + s12 * c12 + s22 * c22
-                pk = P[k]
-                dw = ((pk[0, 0] + p00) * (f[0, 0] - Fo[0, 0]) + (pk[0, 1] + p01) * (f[0, 1] - Fo[0, 1])
-                      + (pk[0, 2] + p02) * (f[0, 2] - Fo[0, 2]) + (pk[1, 0] + p10) * (f[1, 0] - Fo[1, 0])
-                      + (pk[1, 1] + p11) * (f[1, 1] - Fo[1, 1]) + (pk[1, 2] + p12) * (f[1, 2] - Fo[1, 2])
-                      + (pk[2, 0] + p20) * (f[2, 0] - Fo[2, 0]) + (pk[2, 1] + p21) * (f[2, 1] - Fo[2, 1])
-                      + (pk[2, 2] + p22) * (f[2, 2] - Fo[2, 2]))
+                s00 = sl[0]; s11 = sl[1]; s22 = sl[2]; s12 = sl[3]; s02 = sl[4]; s01 = sl[5]
+                p = ((s00 * c00 + s01 * c10 + s02 * c20, s00 * c01 + s01 * c11 + s02 * c21,
+                      s00 * c02 + s01 * c12 + s02 * c22),
+                     (s01 * c00 + s11 * c10 + s12 * c20, s01 * c01 + s11 * c11 + s12 * c21,
+                      s01 * c02 + s11 * c12 + s12 * c22),
+                     (s02 * c00 + s12 * c10 + s22 * c20, s02 * c01 + s12 * c11 + s22 * c21,
+                      s02 * c02 + s12 * c12 + s22 * c22))
+                dw = 0.0
+                for i in range(3):
+                    for j in range(3):
+                        dw += (P[k, i, j] + p[i][j]) * (f[i, j] - Fo[i, j])
                 wint[k] += 0.5 * dw
-                pk[0, 0] = p00; pk[0, 1] = p01; pk[0, 2] = p02
-                pk[1, 0] = p10; pk[1, 1] = p11; pk[1, 2] = p12
-                pk[2, 0] = p20; pk[2, 1] = p21; pk[2, 2] = p22
+                wq = w[e, q]
                 for i in range(3):
+                    r0 = p[i][0]; r1 = p[i][1]; r2 = p[i][2]
+                    P[k, i, 0] = r0; P[k, i, 1] = r1; P[k, i, 2] = r2
+                    for j in range(3):                        # Pm = w P M^T
+                        pm[i, 3 * q + j] = wq * (r0 * M[e, q, j, 0] + r1 * M[e, q, j, 1]
+                                                 + r2 * M[e, q, j, 2])
                     for j in range(3):
-                        Fo[i, j] = f[i, j]
-                wq = w[e, q]                                  # Pm = w P M^T
-                for i in range(3):
-                    r0 = pk[i, 0]; r1 = pk[i, 1]; r2 = pk[i, 2]
-                    for j in range(3):
-                        pm[i, 3 * q + j] = wq * (r0 * m[j, 0] + r1 * m[j, 1] + r2 * m[j, 2])
+                        F[k, i, j] = f[i, j]
             for a in range(nn):                               # f_a = sum_q Pm G_a
-                f0, f1, f2 = _dot3(pm0, pm1, pm2, GT[a])
+                f0, f1, f2 = _force(pm, GT, a)
                 fe[e, 0, a] = f0; fe[e, 1, a] = f1; fe[e, 2, a] = f2
 
 

@@ -138,9 +138,13 @@ def update(params, F_new, F_old, dt, sigma, hist):
     qtr = math.sqrt(1.5 * (s0 * s0 + s1 * s1 + s2 * s2
                            + 2.0 * (sigma[3] ** 2 + sigma[4] ** 2 + sigma[5] ** 2)))
     ep = hist[0]
-    tstar = min(max(hist[2] / (params[9] - params[8]), 0.0), 1.0)
-    theta = 1.0 - tstar ** params[7]
-    h0 = (params[2] + params[3] * ep ** params[4]) * theta
+    # the same values as the general expressions, without their pow where the base is 0
+    # (isothermal or unheated: theta = 1 - 0^m = 1; virgin point: B 0^n = 0)
+    theta = 1.0
+    if hist[2] != 0.0:
+        tstar = min(max(hist[2] / (params[9] - params[8]), 0.0), 1.0)
+        theta = 1.0 - tstar ** params[7]
+    h0 = (params[2] + params[3] * ep ** params[4]) * theta if ep != 0.0 else params[2] * theta
     if qtr <= h0:
         hist[3] = 0.0
         return

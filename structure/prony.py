@@ -148,13 +148,13 @@ def _factors(x):
 
 @njit(cache=True)
 def step_factors(params, dt):
-    """The factors of ``_factors(dt / tau_i)`` of every branch, (N, 5): the same at every point
+    """The factors of ``_factors(dt / tau_i)`` of every branch, (5, N): the same at every point
     of a step, so a batch computes them once."""
     N = int(params[3])
-    out = np.empty((N, 5))
+    out = np.empty((5, N))
     for i in range(N):
         ex, gam, phi_x2, e1sq_x, e2 = _factors(dt / params[4 + N + i])
-        out[i, 0] = ex; out[i, 1] = gam; out[i, 2] = phi_x2; out[i, 3] = e1sq_x; out[i, 4] = e2
+        out[0, i] = ex; out[1, i] = gam; out[2, i] = phi_x2; out[3, i] = e1sq_x; out[4, i] = e2
     return out
 
 
@@ -164,7 +164,7 @@ def update(params, F_new, F_old, dt, sigma, hist):
     update_prepared(params, step_factors(params, dt), F_new, F_old, sigma, hist)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})
 def update_prepared(params, fac, F_new, F_old, sigma, hist):
     """``update`` with the step's branch factors ``fac = step_factors(params, dt)``.
 
@@ -178,34 +178,45 @@ def update_prepared(params, fac, F_new, F_old, sigma, hist):
     c0 = de[0] - tr / 3.0; c1 = de[1] - tr / 3.0; c2 = de[2] - tr / 3.0
     c3 = de[3]; c4 = de[4]; c5 = de[5]
     cc = c0 * c0 + c1 * c1 + c2 * c2 + 2.0 * (c3 * c3 + c4 * c4 + c5 * c5)
-    # long-term deviator s_inf = dev(sigma) - sum h_i (all rotated)
-    s0 = sigma[0] - mean; s1 = sigma[1] - mean; s2 = sigma[2] - mean
-    s3 = sigma[3]; s4 = sigma[4]; s5 = sigma[5]
-    for i in range(N):
-        k = 1 + 6 * i
-        rotate_voigt(q, hist, k)
-        s0 -= hist[k]; s1 -= hist[k + 1]; s2 -= hist[k + 2]
-        s3 -= hist[k + 3]; s4 -= hist[k + 4]; s5 -= hist[k + 5]
+    # long-term deviator s_inf = dev(sigma) - sum a_i + 2 G0 g_inf c; then + sum h_i
     two_g = 2.0 * G0 * ginf
-    s0 += two_g * c0; s1 += two_g * c1; s2 += two_g * c2
-    s3 += two_g * c3; s4 += two_g * c4; s5 += two_g * c5
+    s0 = sigma[0] - mean + two_g * c0; s1 = sigma[1] - mean + two_g * c1
+    s2 = sigma[2] - mean + two_g * c2; s3 = sigma[3] + two_g * c3
+    s4 = sigma[4] + two_g * c4; s5 = sigma[5] + two_g * c5
+    q0, q1, q2, q3, q4, q5, q6, q7, q8 = q
     diss = 0.0
     for i in range(N):
         k = 1 + 6 * i
+        # a = Q h_i Q^T (``rotate_voigt``, inline)
+        x00 = hist[k]; x11 = hist[k + 1]; x22 = hist[k + 2]
+        x12 = hist[k + 3]; x02 = hist[k + 4]; x01 = hist[k + 5]
+        t00 = q0 * x00 + q1 * x01 + q2 * x02
+        t01 = q0 * x01 + q1 * x11 + q2 * x12
+        t02 = q0 * x02 + q1 * x12 + q2 * x22
+        t10 = q3 * x00 + q4 * x01 + q5 * x02
+        t11 = q3 * x01 + q4 * x11 + q5 * x12
+        t12 = q3 * x02 + q4 * x12 + q5 * x22
+        t20 = q6 * x00 + q7 * x01 + q8 * x02
+        t21 = q6 * x01 + q7 * x11 + q8 * x12
+        t22 = q6 * x02 + q7 * x12 + q8 * x22
+        a0 = t00 * q0 + t01 * q1 + t02 * q2
+        a1 = t10 * q3 + t11 * q4 + t12 * q5
+        a2 = t20 * q6 + t21 * q7 + t22 * q8
+        a3 = t10 * q6 + t11 * q7 + t12 * q8
+        a4 = t00 * q6 + t01 * q7 + t02 * q8
+        a5 = t00 * q3 + t01 * q4 + t02 * q5
         Gi = G0 * params[4 + i]
-        ex = fac[i, 0]; gam = fac[i, 1]; phi_x2 = fac[i, 2]; e1sq_x = fac[i, 3]; e2 = fac[i, 4]
-        a0 = hist[k]; a1 = hist[k + 1]; a2 = hist[k + 2]
-        a3 = hist[k + 3]; a4 = hist[k + 4]; a5 = hist[k + 5]
-        if Gi > 0.0:
-            ac = a0 * c0 + a1 * c1 + a2 * c2 + 2.0 * (a3 * c3 + a4 * c4 + a5 * c5)
-            aa = a0 * a0 + a1 * a1 + a2 * a2 + 2.0 * (a3 * a3 + a4 * a4 + a5 * a5)
-            diss += 2.0 * Gi * cc * phi_x2 + ac * e1sq_x + aa * e2 / (2.0 * Gi)
+        ex = fac[0, i]; gam = fac[1, i]; phi_x2 = fac[2, i]; e1sq_x = fac[3, i]; e2 = fac[4, i]
+        ac = a0 * c0 + a1 * c1 + a2 * c2 + 2.0 * (a3 * c3 + a4 * c4 + a5 * c5)
+        aa = a0 * a0 + a1 * a1 + a2 * a2 + 2.0 * (a3 * a3 + a4 * a4 + a5 * a5)
+        diss += (2.0 * Gi * cc * phi_x2 + ac * e1sq_x + aa * e2 / (2.0 * Gi)) if Gi > 0.0 else 0.0
         b = 2.0 * Gi * gam
         h0 = ex * a0 + b * c0; h1 = ex * a1 + b * c1; h2 = ex * a2 + b * c2
         h3 = ex * a3 + b * c3; h4 = ex * a4 + b * c4; h5 = ex * a5 + b * c5
         hist[k] = h0; hist[k + 1] = h1; hist[k + 2] = h2
         hist[k + 3] = h3; hist[k + 4] = h4; hist[k + 5] = h5
-        s0 += h0; s1 += h1; s2 += h2; s3 += h3; s4 += h4; s5 += h5
+        s0 += h0 - a0; s1 += h1 - a1; s2 += h2 - a2
+        s3 += h3 - a3; s4 += h4 - a4; s5 += h5 - a5
     mean += K * tr
     sigma[0] = s0 + mean; sigma[1] = s1 + mean; sigma[2] = s2 + mean
     sigma[3] = s3; sigma[4] = s4; sigma[5] = s5
