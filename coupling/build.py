@@ -14,6 +14,7 @@ from projectile.particles import estimated_count, generate
 from projectile.solver import SPHSolver, memory_estimate, warmup
 from projectile.state import ParticleState
 
+from .clamps import clamp_supports
 from .config import CaseConfig
 from .contact import ContactSurface
 from .fe_target import StructureTarget
@@ -46,6 +47,8 @@ def build_target(cfg: CaseConfig) -> Target:
             raise ValueError(f"target.materials.{r}: {exc}") from None
     mats = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)}, skip=given) | given
     fixed = [Fixed(f) if isinstance(f, str) else Fixed(f["group"], f.get("components", "xyz")) for f in t.fixed]
+    held, clamp = clamp_supports(t.clamp, mesh)
+    fixed += held
     for f in fixed:
         if f.group not in mesh.group_names():
             raise ValueError(f"target.fixed: group {f.group!r} is not in mesh '{t.mesh}', expected one of "
@@ -58,6 +61,8 @@ def build_target(cfg: CaseConfig) -> Target:
     s, nonlinear = large_deformation.build(mesh, mats, fixed=fixed, springs=springs,
                                            ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
                                            damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta))
+    if clamp is not None:
+        s.add_contributor(clamp(s))
     if t.mass_scaling > 0:
         s.scale_mass(t.mass_scaling, t.mass_scaling_axis, radial=t.mass_scaling_columns == "radial",
                      region=t.mass_scaling_region or None)

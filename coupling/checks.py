@@ -12,7 +12,7 @@ import math
 
 def check(name, ok, value, unit, what):
     if not ok:
-        raise ValueError(f"{name} = {value!r} {unit}: expected {what}")
+        raise ValueError(f"{name} = {value!r}{' ' + unit if unit else ''}: expected {what}")
 
 
 def is_number(v) -> bool:

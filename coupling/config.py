@@ -87,7 +87,8 @@ class TargetConfig:
     selective mass scaling of the through-thickness modes of thin plates along
     ``mass_scaling_axis`` (``structure/mass_scaling.py``), ``mass_scaling_columns`` "flat" (a
     plate normal to the axis) or "radial" (a tube wall about it), over the nodes of
-    ``mass_scaling_region`` (default: all)."""
+    ``mass_scaling_region`` (default: all). ``clamp`` {kind = "built_in" | "pinned_holes" |
+    "friction", ...}: how a plate bolted between frames is held (``coupling/clamps.py``)."""
     kind: str = "rigid_wall"
     size: float = 0.5
     segment: float = 0.01
@@ -112,6 +113,7 @@ class TargetConfig:
     mass_scaling_axis: list = field(default_factory=lambda: [0.0, 0.0, 1.0])
     mass_scaling_region: str = ""
     mass_scaling_columns: str = "flat"
+    clamp: dict = field(default_factory=dict)
 
     def __post_init__(self):
         check("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",

@@ -30,6 +30,7 @@ def error_of(capsys, *argv):
     (["projectile.spacing=-0.002"], "projectile.spacing = -0.002 m: expected a positive spacing"),
     (["projectile.spacing=0"], "projectile.spacing = 0.0 m: expected a positive spacing"),
     (["projectile.colour=1"], "projectile.colour: unknown key"),
+    (["projectile.eos.rho0=1100"], "projectile.eos.rho0 = 1100 kg/m^3: the bird starts at 1010 kg/m^3"),
     (["time.end=abc"], "time.end = 'abc' s: expected a number"),
     # booleans and non-finite numbers where a number is expected
     (["projectile.velocity=true"], "projectile.velocity = True m/s: expected a number, not a boolean"),
@@ -141,11 +142,15 @@ def test_particle_lost_to_infinity_stops_the_solver():
     (["target.fixed=['nope']"], "target.fixed: group 'nope' is not in mesh 'bolted_plate'"),
     (["target.springback_face='nope'"], "target.springback_face = 'nope': mesh group 'nope'"),
     (["target.probes.centre_displacement_m.direction=[0, 0, 0]"],
-     "target.probes.centre_displacement_m.direction = [0, 0, 0] : expected a direction [x, y, z] of non-zero length"),
+     "target.probes.centre_displacement_m.direction = [0, 0, 0]: expected a direction [x, y, z] of non-zero length"),
     (["target.mesh_params.length=230"], "bolted_plate.length = 230 m: expected a length in m up to 20 (mm given?)"),
     (["target.mesh_params.size=inf"], "target.mesh_params.size = inf: expected a finite number"),
     (["target.materials.nope={model='johnson_cook', preset='aluminium_2024_t3'}"],
      "target.materials.nope: mesh group 'nope': not a volume"),
+    (["target.clamp.kind='glued'"], "target.clamp.kind = 'glued': expected 'built_in' or 'pinned_holes' or 'friction'"),
+    (["target.clamp.friction_coefficient=-0.3"], "target.clamp.friction_coefficient = -0.3 -: expected a positive"),
+    (["target.clamp.bolt_torque=0"], "target.clamp.bolt_torque = 0 N m: expected a positive tightening torque"),
+    (["target.clamp.hole_clearance=-0.001"], "target.clamp.hole_clearance = -0.001 m: expected a radial clearance >= 0"),
 ])
 def test_structure_target_errors(capsys, tmp_path, sets, expect):
     args = ["zhou2019_plate_gelatine_122ms", "--out", str(tmp_path)]
@@ -190,7 +195,7 @@ def test_fit_says_how_far_the_dimension_moved(capsys, tmp_path):
     """With ``fit`` a mismatch is allowed, and one line on stderr says what the fit did."""
     rc, err = error_of(capsys, "zhou2019_plate_gelatine_122ms", "--out", str(tmp_path), "--set", "time.max_steps=1",
                        "--set", "projectile.count=300", "--set", "target.mesh_params.size=0.05",
-                       "--set", "target.springback_face=''")
+                       "--set", "target.springback_face=''", "--set", "projectile.fit='length'")
     assert rc == 0
     made = json.loads((tmp_path / "summary.json").read_text())["bird"]["length_m"]
     line = f"projectile.fit = 'length': length 0.05 m -> {made:.4g} m ({made / 0.05 - 1:+.1%}) to carry 0.0262 kg"
