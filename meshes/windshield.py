@@ -20,7 +20,8 @@ it. ``windshield`` builds a doubly curved panel whose every dimension is *assume
   (+y), ``sensor_3`` (-x), ``sensor_4`` (-y), the frame strip split at its corners along the
   diagonals; *assumed* (the study gives no mounting). The nodes on a split line belong to both
   neighbours (a few nodes at each corner, where a clamped edge carries little load), so the
-  four reactions add up to slightly more than the reaction over ``clamped``, the frame's total.
+  four reactions add up to the reaction over ``clamped``, the frame's total, only within a few
+  per cent (within 2.3 % in the full case).
 
 The outer (impact) surface is z = t + (sqrt(Rs^2 - x^2) - Rs) + (sqrt(Rh^2 - y^2) - Rh): its
 apex, the impact point, is (0, 0, t) and the bird comes from +z. The mesh is a structured grid
