@@ -11,7 +11,7 @@ before the fused loop) side by side in the same process: rounds alternate which 
 each round runs both through the same displacements, and the figures are medians and ranges
 over the rounds. Figures: ms per call, M quadrature points/s, ns per element-cycle (wall time
 of one call divided by the elements: LS-DYNA's unit), the new loop's parts (element pass,
-gather), each contributor's state arrays and the peak resident memory (ru_maxrss).
+scatter), each contributor's state arrays and the peak resident memory (ru_maxrss).
 Goal: >= 10 M quadrature points/s on 2 threads for Johnson-Cook.
 Run:  python benchmarks/bench_large_deformation.py [--threads 1,2] [--baseline] [--rounds 5]
       [--steps 10] [--plastic] [--material johnson_cook|polycarbonate|prony|mooney_rivlin]
@@ -129,7 +129,7 @@ def main():
                 dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe,
                 max(1, element_loop.CHUNKS_PER_THREAD * th))
             t.append(time.perf_counter())
-            element_loop.gather(c.nodes, c.node_ptr, c.node_entries, c.conn.shape[1], c._fe, f)
+            element_loop.scatter(c.conn, c._fe, c.alive, f)
             t.append(time.perf_counter())
             parts += np.diff(t)
             for name, ci in impls.items():               # the others through the same u
@@ -152,7 +152,7 @@ def main():
             print(f"  speed-up new / {old}: {med[old] / med['new']:.2f}x")
         if a.material == "johnson_cook":
             print(f"  goal {GOAL / 1e6:.0f} M points/s (2 threads): {n / med['new'] / GOAL:.2f}x")
-        print(f"  new: element pass {parts[0] / a.steps * 1e3:.2f} ms, gather "
+        print(f"  new: element pass {parts[0] / a.steps * 1e3:.2f} ms, scatter "
               f"{parts[1] / a.steps * 1e3:.2f} ms per call")
     for name, ci in impls.items():
         print(f"state arrays of {name}: {state_mb(ci):.1f} MiB; peak RSS after building it "

@@ -11,13 +11,16 @@ scikit-fem computes its gradients). With them, per element and point (Belytschko
     P = sigma cof(F) = J sigma F^-T,   dW = (P_old + P) : (F - F_old) / 2   (trapezoidal work)
     Pm = w P M^T,                 f_a += sum_q Pm G_a               (nodal internal force)
 
-all in one pass over the element's points (``fused_forces``: a prange over chunks of elements,
-each chunk with its own small scratch, nothing allocated per element), F, sigma, hist, P and
-wint updated in place; the element forces fe (nel, 3, nn) are then summed per node
-(``gather``, a prange over nodes, each node's terms in element order: the same sums as a serial
-scatter). Reading 81 numbers per point (G is shared and stays in cache) instead of the 3 nn
-gradients per point is what makes the loop fast; the sums differ from those with the stored
-gradients by round-off only.
+all in one pass over the element (``fused_forces``: a prange over chunks of elements, each
+chunk with its own small scratch, nothing allocated per element and no array views in the
+point loop), F, sigma, hist, P and wint updated in place; Pm of all the element's points is
+kept (3 x 3 nq) and each node's force is three dot products with G_a over them (GT, nn x 3 nq).
+The element forces fe (nel, 3, nn) are then added into the nodal forces by a serial
+``scatter`` in element order. Reading the 9 numbers of
+M per point (G is shared and stays in cache) instead of the 3 nn stored gradients per point,
+and one pass instead of three, is what makes the loop fast; the sums (reassociated dot
+products, vectorised) differ from those with stored gradients by round-off only. Dead elements
+(``alive`` 0) are skipped: fe = 0, their points' state stays as the kill left it.
 
 The material update runs inline, chosen by an integer id (``MATERIALS``: the models' own
 ``update`` functions; Prony's with its per-step factors computed once per call). A model not in
@@ -41,7 +44,7 @@ MATERIALS = {johnson_cook.JohnsonCook: JOHNSON_COOK, polycarbonate.PlasticKinema
              prony.Prony: PRONY, mooney_rivlin.MooneyRivlin: MOONEY_RIVLIN}
 _NO_WORK = np.zeros((5, 0))
 CHUNKS_PER_THREAD = 4
-PAD = 4                   # G's node axis padded with zeros to whole 4-double vectors
+PAD = 4                   # G's and GT's inner axes padded with zeros to whole AVX2 vectors
 
 
 def material_id(material) -> int:
@@ -55,9 +58,10 @@ def step_work(mid: int, params: np.ndarray, dt: float) -> np.ndarray:
 
 
 def reference_gradients(basis):
-    """(G (nq, 3, nn), M (nel, nq, 3, 3)) of a scalar scikit-fem basis: the reference element's
-    gradients at the Gauss points and the inverse Jacobians, dN_a/dX_j = sum_i G[q, i, a] M[e, q,
-    i, j] (scikit-fem's ``gbasis``)."""
+    """(G (nq, 3, nn'), GT (nn, 3 nq'), M (nel, nq, 3, 3)) of a scalar scikit-fem basis: the
+    reference element's gradients at the Gauss points, G[q, i, a] = GT[a, 3 q + i] (nn' and
+    3 nq' padded with zeros to whole multiples of PAD), and the inverse Jacobians, dN_a/dX_j =
+    sum_i G[q, i, a] M[e, q, i, j] (scikit-fem's ``gbasis``)."""
     X = basis.X
     G = np.stack([basis.elem.lbasis(X, i)[1] for i in range(basis.Nbfun)], axis=-1)  # (3, nq, nn)
     M = basis.mapping.invDF(X, tind=basis.tind)                                    # (3, 3, e, q)
@@ -70,27 +74,18 @@ def reference_gradients(basis):
             np.ascontiguousarray(np.asarray(M).transpose(2, 3, 0, 1)))
 
 
-def node_lists(conn):
-    """Per node of the region, its (element, local node) entries in element order, as
-    (nodes, ptr, entries) with entries e * nn + a: the gather's CSR."""
-    flat = conn.ravel()
-    order = np.argsort(flat, kind="stable")
-    nodes, counts = np.unique(flat[order], return_counts=True)
-    ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    return nodes.astype(np.int64), ptr, order.astype(np.int64)
-
-
-@njit(parallel=True, cache=True)
-def gather(nodes, ptr, entries, nn, fe, f_int):
-    """f_int[3 n + i] += fe[e, i, a] over each node's entries e * nn + a, in element order."""
-    for j in prange(nodes.shape[0]):
-        c = 3 * nodes[j]
-        f0 = f_int[c]; f1 = f_int[c + 1]; f2 = f_int[c + 2]
-        for k in range(ptr[j], ptr[j + 1]):
-            e = entries[k] // nn
-            a = entries[k] - e * nn
-            f0 += fe[e, 0, a]; f1 += fe[e, 1, a]; f2 += fe[e, 2, a]
-        f_int[c] = f0; f_int[c + 1] = f1; f_int[c + 2] = f2
+@njit(cache=True)
+def scatter(conn, fe, alive, f_int):
+    """f_int[3 conn[e, a] + i] += fe[e, i, a] over live elements, in element order (serial: a
+    small pass, no write races, the same sums at any thread count)."""
+    for e in range(conn.shape[0]):
+        if alive[e] == 0:
+            continue
+        for a in range(conn.shape[1]):
+            c = 3 * conn[e, a]
+            f_int[c] += fe[e, 0, a]
+            f_int[c + 1] += fe[e, 1, a]
+            f_int[c + 2] += fe[e, 2, a]
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
@@ -116,18 +111,14 @@ def _force(pm, GT, a):
 @njit(parallel=True, cache=True)
 def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, hist, P, wint,
                  fe, nchunk):
-    """One element pass (module docstring) over the live elements; dead ones get fe = 0. The
-    point's state goes to the material through small per-chunk copies (no array views in
-    the loop)."""
-    ne, nq, nn, nh = M.shape[0], M.shape[1], conn.shape[1], hist.shape[1]
+    """One element pass (module docstring) over the live elements; dead ones get fe = 0."""
+    ne, nq, nn = M.shape[0], M.shape[1], conn.shape[1]
     per = (ne + nchunk - 1) // nchunk
     for ch in prange(nchunk):
         ue = np.zeros((3, G.shape[2]))
         pm = np.zeros((3, GT.shape[1]))
         Fn = np.empty((3, 3))
-        Fo = np.empty((3, 3))
-        sl = np.empty(6)
-        hl = np.empty(nh)
+        buf = np.empty((6, work.shape[1]))                 # Prony's branch scratch
         for e in range(ch * per, min(ne, (ch + 1) * per)):
             if alive[e] == 0:
                 for i in range(3):
@@ -148,25 +139,17 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
                     Fn[1, j] = h10 * m0 + h11 * m1 + h12 * m2
                     Fn[2, j] = h20 * m0 + h21 * m1 + h22 * m2
                 Fn[0, 0] += 1.0; Fn[1, 1] += 1.0; Fn[2, 2] += 1.0
-                for i in range(3):
-                    for j in range(3):
-                        Fo[i, j] = F[k, i, j]
-                for i in range(6):
-                    sl[i] = sigma[k, i]
-                for i in range(nh):
-                    hl[i] = hist[k, i]
+                Fo = F[k]
+                sl = sigma[k]
+                hl = hist[k]
                 if mid == JOHNSON_COOK:
                     johnson_cook.update(params, Fn, Fo, dt, sl, hl)
                 elif mid == PLASTIC_KINEMATIC:
                     polycarbonate.update(params, Fn, Fo, dt, sl, hl)
                 elif mid == PRONY:
-                    prony.update_prepared(params, work, Fn, Fo, sl, hl)
+                    prony.update_prepared(params, work, buf, Fn, Fo, sl, hl)
                 else:
                     mooney_rivlin.update(params, Fn, Fo, dt, sl, hl)
-                for i in range(6):
-                    sigma[k, i] = sl[i]
-                for i in range(nh):
-                    hist[k, i] = hl[i]
                 f = Fn
                 c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
                 c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
@@ -197,18 +180,18 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
                         pm[i, 3 * q + j] = wq * (r0 * M[e, q, j, 0] + r1 * M[e, q, j, 1]
                                                  + r2 * M[e, q, j, 2])
                     for j in range(3):
-                        F[k, i, j] = f[i, j]
+                        Fo[i, j] = f[i, j]
             for a in range(nn):                               # f_a = sum_q Pm G_a
                 f0, f1, f2 = _force(pm, GT, a)
                 fe[e, 0, a] = f0; fe[e, 1, a] = f1; fe[e, 2, a] = f2
 
 
 def run_fused(c, u, dt, f_int) -> None:
-    """``LargeDeformation.add_force`` of a material with a fused id: element pass, then gather."""
+    """``LargeDeformation.add_force`` of a material with a fused id: element pass, scatter."""
     nchunk = max(1, min(c.n_elements, CHUNKS_PER_THREAD * numba.get_num_threads()))
     fused_forces(c.material_id, c.params, step_work(c.material_id, c.params, dt), u, c.conn,
                  c.G, c.GT, c.M, c.w, c.alive, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe, nchunk)
-    gather(c.nodes, c.node_ptr, c.node_entries, c.conn.shape[1], c._fe, f_int)
+    scatter(c.conn, c._fe, c.alive, f_int)
 
 
 def _stamp_with_materials(kernel) -> None:

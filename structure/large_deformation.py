@@ -195,7 +195,6 @@ class LargeDeformation:
             self.G, self.GT, self.M = element_loop.reference_gradients(b)
             self.w = np.ascontiguousarray(b.dx)
             self.conn = np.ascontiguousarray(b.element_dofs.T)
-            self.nodes, self.node_ptr, self.node_entries = element_loop.node_lists(self.conn)
         else:
             self.dN, self.w, self.conn = structure.quadrature_data(region)
             self._update = material.update_batch
