@@ -92,7 +92,8 @@ def modal_rows(target="tube", params=None, materials=None, fixed=(), element=Non
         raise ValueError(f"--modes = {n_modes}: expected at least 7 (six rigid-body modes)")
     mesh = meshes.load(target, **(params or {}))
     s = default_structure(mesh, materials or {}, fixed or (), joint_stiffness=joint_stiffness, element=element)
-    measured = PERNAS2020_MEASURED_HZ if "tube" in mesh.regions and not fixed else None
+    pernas = mesh.info.get("builder") == "tube" and mesh.info.get("end_plates")   # the rig measured
+    measured = PERNAS2020_MEASURED_HZ if pernas and not fixed else None
     modes, shapes = modal_analysis(s, n_modes)
     rows = _rows_for(modes, s, measured)
     n_rigid = sum(m["kind"] == "rigid-body" for m in modes)

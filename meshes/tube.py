@@ -57,7 +57,14 @@ def tube(length: float = 6.0, outer_diameter: float = 0.080, wall: float = 0.002
                 end_plates=end_plates, n_circ=n_circ, axial_size=axial_size,
                 element="hex1", axis=(0.0, 0.0, 1.0), impact_point=(0.0, 0.0,
                 -plate_thickness if end_plates else 0.0),
-                reference="[Pernas2020]")
+                reference="[Pernas2020]",
+                # the model the rig is built of, explicit (structure.targets reads these):
+                # AW6060-T66 tube, steel end plates tied to the tube end rings
+                material={"tube": "al6060_t66", **({"end_plate_impact": "steel", "end_plate_far": "steel"}
+                                                   if end_plates else {})},
+                ties=[["tube_end_impact", "plate_joint_impact"], ["tube_end_far", "plate_joint_far"]]
+                if end_plates else [],
+                end_plate_regions=["end_plate_impact", "end_plate_far"] if end_plates else [])
     with gmsh_session("tube") as gmsh:
         geo = gmsh.model.geo
 

@@ -8,7 +8,8 @@ Classification by kinetic-energy fractions of the mode shape (mass-weighted): al
 structure's axis, nodes are binned into slices; the slice-mean axial displacement carries the
 longitudinal energy, the slice-mean transverse displacement the flexural (beam) energy, the
 slice rotation about the axis the torsional energy. The largest fraction above 1/2 names the
-mode; otherwise it is a ``plate`` mode when most energy sits in plate regions, else ``shell``.
+mode; otherwise it is a ``plate`` mode when most energy sits in the end-plate regions the mesh
+names (``mesh.info["end_plate_regions"]``), else ``shell``.
 Flat structures (thickness below a tenth of the span) get ``plate`` (out-of-plane) or
 ``in-plane``. Modes under 1 Hz (or under 1e-4 of the highest computed) are ``rigid-body``.
 
@@ -101,7 +102,7 @@ class Classifier:
         self.nb = nb
         self.Ms = np.bincount(self.bin, m, nb)
         self.Is = np.bincount(self.bin, m * (self.r ** 2).sum(1), nb)
-        plates = [r for r in structure.mass_regions if "plate" in r]
+        plates = [r for r in structure.mesh.info.get("end_plate_regions", []) if r in structure.mass_regions]
         self.plate_mass = (sum(structure.mass_regions[r] for r in plates) if plates and
                            not self.flat else None)
 

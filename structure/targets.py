@@ -1,11 +1,14 @@
-"""Default structural models of the built-in targets (materials and connections), usable with
-any mesh that carries the same physical-group names (a user's ``.msh`` included).
+"""Default structural models of the built-in targets: what the mesh builder states, nothing
+inferred from a group's name.
 
-[Pernas2020] tube: aluminium AW6060-T66 tube (E = 70.6 GPa, nu = 0.28, rho = 2500) tied to two
-steel end plates (E = 210 GPa, nu = 0.3, rho = 7850) by a spring layer of stiffness
-``joint_stiffness`` [Pa/m] per unit area, normal and shear, on the tube end rings. The default,
-7.06e13 Pa/m (= E_tube / 1 mm), is a practically rigid joint; modal updating fits it.
-Plates: the mesh's suggested materials (``mesh.info['material']``).
+Materials: ``mesh.info['material']`` {region: library name} as the builder suggests them
+(the [Pernas2020] tube: AW6060-T66 tube, E = 70.6 GPa, nu = 0.28, rho = 2500, and steel end
+plates, E = 210 GPa, nu = 0.3, rho = 7850; the plates their sheet's alloy), overridden per
+region. Ties: ``mesh.info['ties']`` [[slave, master], ...], spring layers of stiffness
+``joint_stiffness`` [Pa/m] per unit area, normal and shear (the tube's end rings on its end
+plates; the default, 7.06e13 Pa/m = E_tube / 1 mm, is a practically rigid joint; modal updating
+fits it). A user's ``.msh`` carries no such statement: its materials come from the case
+(``target.materials``) and it has no ties.
 """
 from __future__ import annotations
 
@@ -16,21 +19,11 @@ from .linear_elastic import MATERIALS, get_material
 JOINT_STIFFNESS_RIGID = 70.6e9 / 1e-3     # Pa/m
 
 
-def tube_materials(E_tube=None, rho_tube=None, rho_plate=None):
-    tube = MATERIALS["al6060_t66"]
-    plate = MATERIALS["steel"]
-    tube = tube.replace(**{k: v for k, v in (("E", E_tube), ("rho", rho_tube)) if v})
-    plate = plate.replace(**({"rho": rho_plate} if rho_plate else {}))
-    return {"tube": tube, "end_plate_impact": plate, "end_plate_far": plate}
-
-
 def default_materials(mesh, overrides: dict | None = None, skip=()) -> dict:
-    """Region -> material: overrides, then the builder's suggestion, then tube defaults; the
-    regions in ``skip`` (given a material of another kind by the caller) are left out."""
+    """Region -> material: overrides, then the builder's suggestion; the regions in ``skip``
+    (given a material of another kind by the caller) are left out."""
     out = {}
     sugg = dict(mesh.info.get("material", {}))
-    if "tube" in mesh.regions:
-        sugg.update({k: v for k, v in tube_materials().items() if k in mesh.regions})
     for r in mesh.regions:
         if r in skip:
             continue
@@ -45,13 +38,9 @@ def default_materials(mesh, overrides: dict | None = None, skip=()) -> dict:
 
 
 def default_ties(mesh, joint_stiffness=JOINT_STIFFNESS_RIGID):
-    """Tube-to-plate spring layers where the mesh has the [Pernas2020] joint groups."""
-    ties = []
-    for end in ("impact", "far"):
-        s, m = f"tube_end_{end}", f"plate_joint_{end}"
-        if s in mesh.surfaces and m in mesh.surfaces:
-            ties.append(Tie(s, m, joint_stiffness))
-    return ties
+    """The spring layers the mesh builder states (``mesh.info['ties']``), of stiffness
+    ``joint_stiffness`` [Pa/m]."""
+    return [Tie(slave, master, joint_stiffness) for slave, master in mesh.info.get("ties", [])]
 
 
 def default_structure(mesh, materials: dict | None = None, fixed=(), joint_stiffness=None,
