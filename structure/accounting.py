@@ -29,12 +29,14 @@ Mass changes keep ``node_mass``, ``mass`` = repeat(node_mass, 3), ``minv`` = fre
 the mass is 0), ``free`` and ``v`` consistent and invalidate the cached stable step.
 
 ``MassEnergyAccount`` is a mixin of ``Structure``; it uses the host's ``n_nodes``, ``node_mass``,
-``_node_mass0``, ``mass``, ``minv``, ``free``, ``_u``, ``_v``, ``v``, ``K``, ``damping``,
+``_node_mass0``, ``mass``, ``minv``, ``free``, ``state`` (u, v), ``v``, ``K``, ``damping``,
 ``contributors``, ``_losses`` and ``_dt_stable``. Units: SI.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from .kernels import DAMPING_WORK, EXTERNAL_WORK, INTERNAL_WORK
 
 
 class MassEnergyAccount:
@@ -43,7 +45,7 @@ class MassEnergyAccount:
     def _reset_account(self):
         """Zero the works and removed kinetic energy (not the registered losses)."""
         n = self.n_nodes
-        self.work = np.zeros(3)          # external, internal, mass-damping work [J]
+        self.work = np.zeros(3)          # [J], indexed by kernels.EXTERNAL/INTERNAL/DAMPING_WORK
         self._fK = np.zeros(3 * n)       # K (u + beta v) of the last force update (beta != 0)
         self._fK_prev = np.zeros(3 * n)
         self._wK = 0.0                   # trapezoidal work of K (u + beta v) [J]
@@ -106,9 +108,9 @@ class MassEnergyAccount:
             raise ValueError(f"freeze_nodes.nodes: index out of range, expected 0 <= node < "
                              f"{self.n_nodes}")
         dofs = (3 * nodes[:, None] + np.arange(3)).ravel()
-        ke = 0.5 * float(self.mass[dofs] @ (self._v[dofs] ** 2))
+        ke = 0.5 * float(self.mass[dofs] @ (self.state.v[dofs] ** 2))
         ke0 = self.kinetic_energy() if getattr(self, "mass_scaling", None) is not None else None
-        self._v[dofs] = 0.0
+        self.state.v[dofs] = 0.0
         self.free[dofs] = 0.0
         self._set_minv(dofs)
         if ke0 is not None:
@@ -127,8 +129,8 @@ class MassEnergyAccount:
         """1/2 v.M v [J] (the selectively scaled M_s when ``mass_scaling`` is on)."""
         sms = getattr(self, "mass_scaling", None)
         if sms is None:
-            return 0.5 * float(self.mass @ (self._v * self._v))
-        return sms.kinetic_energy(self._v, self.node_mass, self.free)
+            return 0.5 * float(self.mass @ (self.state.v * self.state.v))
+        return sms.kinetic_energy(self.state.v, self.node_mass, self.free)
 
     def _stored_K(self, u) -> float:
         return 0.5 * float(u @ (self.K @ u))
@@ -139,16 +141,17 @@ class MassEnergyAccount:
         parts of dissipated_J: stiffness_damping_work_J, contributor_dissipation_J,
         removed_kinetic_J, losses_J."""
         ke = self.kinetic_energy()
-        ek = self._stored_K(self._u)
+        ek = self._stored_K(self.state.u)
         diss = sum(float(c.dissipation()) if hasattr(c, "dissipation") else 0.0
                    for c in self.contributors)
         stored = ek + sum(float(c.energy()) for c in self.contributors) - diss
         beta = self._wK - ek + self._wK0 if self.damping.beta != 0.0 else 0.0
         losses = sum(float(f()) for f in self._losses)
-        wd = float(self.work[2])
+        wd = float(self.work[DAMPING_WORK])
         return {"kinetic_J": ke, "internal_J": stored,
                 "dissipated_J": wd + beta + diss + self.removed_kinetic + losses,
-                "external_work_J": float(self.work[0]), "internal_work_J": float(self.work[1]),
+                "external_work_J": float(self.work[EXTERNAL_WORK]),
+                "internal_work_J": float(self.work[INTERNAL_WORK]),
                 "damping_work_J": wd, "stiffness_damping_work_J": beta,
                 "contributor_dissipation_J": diss, "removed_kinetic_J": self.removed_kinetic,
                 "losses_J": losses}

@@ -29,6 +29,7 @@ Units: SI. Node arrays are (n_nodes, 3); ``x = X + u``.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -66,6 +67,24 @@ class ForceContributor(Protocol):
     def stable_dt(self) -> float: ...
 
     # optional: def dissipation(self) -> float: ...
+
+
+@dataclass
+class StructureState:
+    """The stepped state, flat over the 3 n_nodes DOFs: displacement ``u`` [m], velocity ``v``
+    [m/s], internal and external nodal forces ``f_int``, ``f_ext`` [N] (f_int of the current
+    u and v), the acceleration ``acc`` [m/s^2] a selective mass scaling solves for, and the time
+    [s]."""
+    u: np.ndarray
+    v: np.ndarray
+    f_int: np.ndarray
+    f_ext: np.ndarray
+    acc: np.ndarray
+    time: float = 0.0
+
+    @classmethod
+    def at_rest(cls, n_nodes: int) -> "StructureState":
+        return cls(*(np.zeros(3 * n_nodes) for _ in range(5)))
 
 
 class Structure(MassEnergyAccount, GroupsAndReadouts):
@@ -146,26 +165,25 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
 
     # -- state ------------------------------------------------------------------------
     def reset(self):
-        n = self.n_nodes
-        self._u = np.zeros(3 * n)
-        self._v = np.zeros(3 * n)
-        self._fint = np.zeros(3 * n)
-        self._fext = np.zeros(3 * n)
-        self._acc = np.zeros(3 * n)
-        self.time = 0.0
+        self.state = StructureState.at_rest(self.n_nodes)
         self._dt_stable = None
         self._pending = None             # dt of a predict() awaiting its correct()
         self._reset_account()            # works, beta-work state, removed kinetic energy
 
     @property
+    def time(self) -> float:
+        """The structure's time [s]."""
+        return self.state.time
+
+    @property
     def u(self) -> np.ndarray:
         """Displacement (n_nodes, 3) [m] (a view: writing into it changes the state)."""
-        return self._u.reshape(-1, 3)
+        return self.state.u.reshape(-1, 3)
 
     @property
     def v(self) -> np.ndarray:
         """Velocity (n_nodes, 3) [m/s] at the current time."""
-        return self._v.reshape(-1, 3)
+        return self.state.v.reshape(-1, 3)
 
     @property
     def x(self) -> np.ndarray:
@@ -175,13 +193,13 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
     def set_state(self, u=None, v=None):
         """Set displacement and/or velocity (n_nodes, 3); fixed DOFs are zeroed."""
         self._no_pending("set_state")
-        e_old = self._stored_K(self._u) if self.damping.beta != 0.0 else 0.0
+        e_old = self._stored_K(self.state.u) if self.damping.beta != 0.0 else 0.0
         if u is not None:
-            self._u[:] = np.asarray(u, float).ravel() * self.free
+            self.state.u[:] = np.asarray(u, float).ravel() * self.free
         if v is not None:
-            self._v[:] = np.asarray(v, float).ravel() * self.free
+            self.state.v[:] = np.asarray(v, float).ravel() * self.free
         if self.damping.beta != 0.0:             # a set state is no work: beta work unchanged
-            self._wK0 += self._stored_K(self._u) - e_old
+            self._wK0 += self._stored_K(self.state.u) - e_old
         self._update_internal_force(0.0)
 
     def add_contributor(self, c: ForceContributor):
@@ -201,8 +219,8 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
         nodes = None if region is None else self.surface_nodes(region)
         sms = SelectiveMassScaling(self.X, beta, axis, tol, components, radial, nodes)
         self.free = sms.clamp_columns(self.free)
-        self._u *= self.free
-        self._v *= self.free
+        self.state.u *= self.free
+        self.state.v *= self.free
         live = self.mass > 0
         self.minv = np.where(live, self.free / np.where(live, self.mass, 1.0), 0.0)
         self.mass_scaling = sms if beta > 0 else None
@@ -242,17 +260,17 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
         """f_int = K (u + beta v) + contributors: one CSR matvec, into the state's buffer."""
         K, b = self.K, self.damping.beta
         if _csr_matvec is None:
-            kernels.csr_matvec_combined(K.indptr, K.indices, K.data, self._u, self._v, b,
-                                        self._fint)
+            kernels.csr_matvec_combined(K.indptr, K.indices, K.data, self.state.u, self.state.v, b,
+                                        self.state.f_int)
         else:
-            x = self._u if b == 0.0 else self._u + b * self._v
-            self._fint[:] = 0.0
-            _csr_matvec(K.shape[0], K.shape[1], K.indptr, K.indices, K.data, x, self._fint)
+            x = self.state.u if b == 0.0 else self.state.u + b * self.state.v
+            self.state.f_int[:] = 0.0
+            _csr_matvec(K.shape[0], K.shape[1], K.indptr, K.indices, K.data, x, self.state.f_int)
         if b != 0.0:
             self._fK, self._fK_prev = self._fK_prev, self._fK
-            self._fK[:] = self._fint
+            self._fK[:] = self.state.f_int
         for c in self.contributors:
-            c.add_force(self._u, self._v, dt, self._fint)
+            c.add_force(self.state.u, self.state.v, dt, self.state.f_int)
 
     def _check_dt(self, dt):
         dts = self.stable_dt()
@@ -262,13 +280,13 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
 
     def _set_fext(self, f_ext):
         if f_ext is None:
-            self._fext[:] = 0.0
+            self.state.f_ext[:] = 0.0
             return
         fe = np.asarray(f_ext, dtype=np.float64)
         if fe.shape != (self.n_nodes, 3):
             raise ValueError(f"f_ext: shape {fe.shape}, expected ({self.n_nodes}, 3) "
                              "nodal forces in N")
-        self._fext[:] = fe.ravel()
+        self.state.f_ext[:] = fe.ravel()
 
     def _no_pending(self, what):
         if self._pending is not None:
@@ -278,11 +296,11 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
     def _new_force_and_kick(self, dt, wext):
         self._update_internal_force(dt)
         if self.damping.beta != 0.0:
-            self._wK += 0.5 * dt * float((self._fK_prev + self._fK) @ self._v)
+            self._wK += 0.5 * dt * float((self._fK_prev + self._fK) @ self.state.v)
         alpha = self.damping.alpha
         if self.mass_scaling is not None and alpha != 0.0:   # mass-damping work alpha v.M_s v dt
-            self.work[2] += 2.0 * alpha * dt * self.kinetic_energy()
-        kernels.corrector(self._v, self._fext, self._fint, self.minv, self.free, alpha, dt,
+            self.work[kernels.DAMPING_WORK] += 2.0 * alpha * dt * self.kinetic_energy()
+        kernels.corrector(self.state.v, self.state.f_ext, self.state.f_int, self.minv, self.free, alpha, dt,
                           self.mass, self.work, wext, self._acceleration())
         for hook in self._after_step:
             hook()
@@ -292,14 +310,14 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
         empty array (the kernels then use the lumped ``minv``)."""
         if self.mass_scaling is None:
             return _NO_ACC
-        a = self._acc
-        np.subtract(self._fext, self._fint, out=a)
+        a = self.state.acc
+        np.subtract(self.state.f_ext, self.state.f_int, out=a)
         a *= self.minv
         self.mass_scaling.blend(a, self.node_mass, self.free)
         return a
 
     def _predictor(self, dt, wext):
-        kernels.predictor(self._u, self._v, self._fext, self._fint, self.minv, self.free,
+        kernels.predictor(self.state.u, self.state.v, self.state.f_ext, self.state.f_int, self.minv, self.free,
                           self.damping.alpha, dt, self.work, wext, self._acceleration())
 
     def step(self, dt: float, f_ext: np.ndarray | None = None) -> None:
@@ -309,7 +327,7 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
         self._check_dt(dt)
         self._set_fext(f_ext)
         self._predictor(dt, 1.0)
-        self.time += dt
+        self.state.time += dt
         self._new_force_and_kick(dt, 0.0)
 
     def predict(self, dt: float) -> None:
@@ -319,7 +337,7 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
         self._no_pending("predict")
         self._check_dt(dt)
         self._predictor(dt, 0.5)
-        self.time += dt
+        self.state.time += dt
         self._pending = dt
 
     def correct(self, dt: float, f_ext: np.ndarray | None = None) -> None:

@@ -19,10 +19,16 @@ from __future__ import annotations
 
 from numba import njit
 
+# the work account (Structure.work) the step kernels add to [J]
+EXTERNAL_WORK = 0          # trapezoidal work of f_ext
+INTERNAL_WORK = 1          # trapezoidal work of f_int
+DAMPING_WORK = 2           # mass-damping work alpha m v^2 dt
+
 
 @njit(cache=True)
 def predictor(u, v, f_ext, f_int, minv, free, alpha, dt, work, wext, acc):
-    """First half kick and drift; work[0] += wext f_ext.du, work[1] += f_int.du / 2."""
+    """First half kick and drift; work[EXTERNAL_WORK] += wext f_ext.du,
+    work[INTERNAL_WORK] += f_int.du / 2."""
     scaled = acc.shape[0] > 0
     we = 0.0
     wi = 0.0
@@ -35,8 +41,8 @@ def predictor(u, v, f_ext, f_int, minv, free, alpha, dt, work, wext, acc):
         u[i] += du
         we += f_ext[i] * du
         wi += 0.5 * f_int[i] * du
-    work[0] += wext * we
-    work[1] += wi
+    work[EXTERNAL_WORK] += wext * we
+    work[INTERNAL_WORK] += wi
 
 
 @njit(cache=True, fastmath=True, boundscheck=False)
@@ -60,8 +66,8 @@ def csr_matvec_combined(indptr, indices, data, u, v, beta, out):
 
 @njit(cache=True)
 def corrector(v, f_ext, f_int, minv, free, alpha, dt, mass, work, wext, acc):
-    """Second half kick; work[0] += wext f_ext.du, work[1] += f_int.du / 2,
-    work[2] += alpha m v^2 dt (mass damping; lumped mass only, empty ``acc``), du = dt v_{n+1/2}."""
+    """Second half kick; work[EXTERNAL_WORK] += wext f_ext.du, work[INTERNAL_WORK] += f_int.du / 2,
+    work[DAMPING_WORK] += alpha m v^2 dt (mass damping; lumped mass only, empty ``acc``), du = dt v_{n+1/2}."""
     scaled = acc.shape[0] > 0
     h = 0.5 * dt
     we = 0.0
@@ -76,6 +82,6 @@ def corrector(v, f_ext, f_int, minv, free, alpha, dt, mass, work, wext, acc):
             wd += alpha * free[i] * mass[i] * vh * vh * dt
         v[i] = vh + h * (ai - alpha * free[i] * vh)
     if wext != 0.0:
-        work[0] += wext * we
-    work[1] += wi
-    work[2] += wd
+        work[EXTERNAL_WORK] += wext * we
+    work[INTERNAL_WORK] += wi
+    work[DAMPING_WORK] += wd

@@ -97,12 +97,12 @@ class GroupsAndReadouts:
         their columns, which the clamp holds too)."""
         if name in self._readers:
             G, D = self._readers[name]
-            return (D @ (G @ self._u)).reshape(-1, 3).sum(axis=0)
+            return (D @ (G @ self.state.u)).reshape(-1, 3).sum(axis=0)
         nodes = self.surface_nodes(name)
         if self.mass_scaling is not None:       # the clamp holds the group's whole columns
             sms = self.mass_scaling
             nodes = np.nonzero(np.isin(sms.column_of, sms.column_of[nodes]))[0]
-        held = (1.0 - self.free) * (self._fext - self._fint)     # fixed DOFs only
+        held = (1.0 - self.free) * (self.state.f_ext - self.state.f_int)     # fixed DOFs only
         return held.reshape(-1, 3)[nodes].sum(axis=0)
 
     def quadrature_data(self, region: str):
