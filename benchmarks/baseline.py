@@ -26,7 +26,8 @@ def load(rev: str, package: str = "structure", *modules: str):
     full = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], check=True,
                           capture_output=True, text=True).stdout.strip()
     name = f"{package}_{full}"
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "birdstrike-baseline" / full
+    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    base = cache / "birdstrike-baseline" / full
     target = base / name
     if not (target / "__init__.py").exists():
         data = subprocess.run(["git", "-C", str(ROOT), "archive", full, package], check=True,

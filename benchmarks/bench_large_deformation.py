@@ -136,7 +136,8 @@ def main():
                 if ci is not c:
                     ci.add_force(u, f, dt, f)
         k0 += a.steps
-        yielding = (f"; J-C points yielding in the last call: {100 * np.mean(c.hist[:, 3] > 0):.1f} %"
+        share = 100 * np.mean(c.hist[:, 3] > 0)
+        yielding = (f"; J-C points yielding in the last call: {share:.1f} %"
                     if a.material == "johnson_cook" else "")
         print(f"numba threads: {th}, {a.rounds} rounds x {a.steps} calls{yielding}")
         med = {}

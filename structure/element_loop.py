@@ -20,14 +20,15 @@ The element forces fe (nel, 3, nn) are then added into the nodal forces by a ser
 M per point (G is shared and stays in cache) instead of the 3 nn stored gradients per point,
 and one pass instead of three, is what makes the loop fast; the sums (reassociated dot
 products, vectorised) differ from those with stored gradients by round-off only. Dead elements
-(``alive`` 0) are skipped: fe = 0, their points' state stays as the kill left it.
+(``alive`` 0) are skipped by both passes: their points' state stays as the kill left it.
 
 The material update runs inline, chosen by an integer id (``MATERIALS``: the models' own
 ``update`` functions; Prony's with its per-step factors computed once per call). A model not in
 the table runs the unfused path of ``large_deformation`` (its ``update_batch``).
 
 Numba keys a kernel's disk cache on its own file only: the fused kernel's cache stamp also holds
-the material modules' stamps, so editing a material recompiles it. Units: SI.
+the material modules' stamps, so editing a material module recompiles it (an edit of a helper in
+``material_point`` still needs the cache files deleted, docs/architecture.md). Units: SI.
 """
 from __future__ import annotations
 
@@ -37,10 +38,11 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from . import johnson_cook, material_point, mooney_rivlin, polycarbonate, prony
+from . import johnson_cook, mooney_rivlin, polycarbonate, prony
 
 JOHNSON_COOK, PLASTIC_KINEMATIC, PRONY, MOONEY_RIVLIN = 0, 1, 2, 3
-MATERIALS = {johnson_cook.JohnsonCook: JOHNSON_COOK, polycarbonate.PlasticKinematic: PLASTIC_KINEMATIC,
+MATERIALS = {johnson_cook.JohnsonCook: JOHNSON_COOK,
+             polycarbonate.PlasticKinematic: PLASTIC_KINEMATIC,
              prony.Prony: PRONY, mooney_rivlin.MooneyRivlin: MOONEY_RIVLIN}
 _NO_WORK = np.zeros((5, 0))
 CHUNKS_PER_THREAD = 4
@@ -111,7 +113,8 @@ def _force(pm, GT, a):
 @njit(parallel=True, cache=True)
 def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, hist, P, wint,
                  fe, nchunk):
-    """One element pass (module docstring) over the live elements; dead ones get fe = 0."""
+    """One element pass (module docstring) over the live elements (the scatter skips the
+    dead ones, whose fe is left as it was)."""
     ne, nq, nn = M.shape[0], M.shape[1], conn.shape[1]
     per = (ne + nchunk - 1) // nchunk
     for ch in prange(nchunk):
@@ -121,9 +124,6 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
         buf = np.empty((6, work.shape[1]))                 # Prony's branch scratch
         for e in range(ch * per, min(ne, (ch + 1) * per)):
             if alive[e] == 0:
-                for i in range(3):
-                    for a in range(nn):
-                        fe[e, i, a] = 0.0
                 continue
             for a in range(nn):
                 c = 3 * conn[e, a]
@@ -196,7 +196,7 @@ def run_fused(c, u, dt, f_int) -> None:
 
 def _stamp_with_materials(kernel) -> None:
     """Add the material modules' (mtime, size) to the kernel's cache stamp (module docstring)."""
-    files = [m.__file__ for m in (johnson_cook, polycarbonate, prony, mooney_rivlin, material_point)]
+    files = [m.__file__ for m in (johnson_cook, polycarbonate, prony, mooney_rivlin)]
     cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):
         st = tuple((os.stat(p).st_mtime, os.stat(p).st_size) for p in files)
