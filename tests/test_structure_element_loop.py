@@ -82,3 +82,15 @@ def test_fused_loop_equals_unfused_path(name, element):
     assert abs(fused.dissipation() - plain.dissipation()) <= 1e-8 * max(plain.energy(), 1e-300)
     if name in ("johnson_cook", "polycarbonate"):
         assert fused.dissipation() > 0
+
+
+def test_fused_kernel_is_recompiled_when_a_material_module_changes():
+    """The fused kernel compiles the materials' point updates into itself: its disk-cache stamp
+    must hold each material module's (mtime, size), or an edited material would stay cached."""
+    import os
+
+    from structure import element_loop, johnson_cook, mooney_rivlin, polycarbonate, prony
+    stamp = element_loop.fused_forces._cache._cache_file._source_stamp
+    for m in (johnson_cook, polycarbonate, prony, mooney_rivlin):
+        st = os.stat(m.__file__)
+        assert (st.st_mtime, st.st_size) in stamp[1], m.__name__
