@@ -121,7 +121,6 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
         ue = np.zeros((3, G.shape[2]))
         pm = np.zeros((3, GT.shape[1]))
         Fn = np.empty((3, 3))
-        buf = np.empty((6, work.shape[1]))                 # Prony's branch scratch
         for e in range(ch * per, min(ne, (ch + 1) * per)):
             if alive[e] == 0:
                 continue
@@ -147,7 +146,7 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
                 elif mid == PLASTIC_KINEMATIC:
                     polycarbonate.update(params, Fn, Fo, dt, sl, hl)
                 elif mid == PRONY:
-                    prony.update_prepared(params, work, buf, Fn, Fo, sl, hl)
+                    prony.update_prepared(params, work, Fn, Fo, sl, hl)
                 else:
                     mooney_rivlin.update(params, Fn, Fo, dt, sl, hl)
                 f = Fn

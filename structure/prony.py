@@ -167,15 +167,13 @@ def step_factors(params, dt):
 @njit(cache=True)
 def update(params, F_new, F_old, dt, sigma, hist):
     """One Prony step at one point (in place on sigma, hist); see the module docstring."""
-    update_prepared(params, step_factors(params, dt), np.empty((6, int(params[3]))), F_new,
-                    F_old, sigma, hist)
+    update_prepared(params, step_factors(params, dt), F_new, F_old, sigma, hist)
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
-def update_prepared(params, fac, buf, F_new, F_old, sigma, hist):
-    """``update`` with the step's branch factors ``fac = step_factors(params, dt)`` and a
-    scratch ``buf`` (6, N): the branches are copied there component by component, so that the
-    loop over branches runs on whole vectors, and back.
+def update_prepared(params, fac, F_new, F_old, sigma, hist):
+    """``update`` with the step's branch constants ``fac = step_factors(params, dt)``; the loop
+    over the branches has no branch of its own and runs on whole vectors (reassociated sums).
 
     Dissipation of branch i over the step, with a = rotated h_i(n), c = deviatoric De, x = dt/tau:
     2 G_i c:c phi/x^2 + a:c E1^2/x + a:a E2 / (2 G_i), the exact integral of h:h/(2 G_i tau)."""
@@ -195,12 +193,10 @@ def update_prepared(params, fac, buf, F_new, F_old, sigma, hist):
     q0, q1, q2, q3, q4, q5, q6, q7, q8 = q
     diss = 0.0
     for i in range(N):
-        for c in range(6):
-            buf[c, i] = hist[1 + 6 * i + c]
-    for i in range(N):
+        k = 1 + 6 * i
         # a = Q h_i Q^T (``rotate_voigt``, inline)
-        x00 = buf[0, i]; x11 = buf[1, i]; x22 = buf[2, i]
-        x12 = buf[3, i]; x02 = buf[4, i]; x01 = buf[5, i]
+        x00 = hist[k]; x11 = hist[k + 1]; x22 = hist[k + 2]
+        x12 = hist[k + 3]; x02 = hist[k + 4]; x01 = hist[k + 5]
         t00 = q0 * x00 + q1 * x01 + q2 * x02
         t01 = q0 * x01 + q1 * x11 + q2 * x12
         t02 = q0 * x02 + q1 * x12 + q2 * x22
@@ -222,13 +218,10 @@ def update_prepared(params, fac, buf, F_new, F_old, sigma, hist):
         diss += cc * fac[2, i] + ac * fac[3, i] + aa * fac[4, i]
         h0 = ex * a0 + b * c0; h1 = ex * a1 + b * c1; h2 = ex * a2 + b * c2
         h3 = ex * a3 + b * c3; h4 = ex * a4 + b * c4; h5 = ex * a5 + b * c5
-        buf[0, i] = h0; buf[1, i] = h1; buf[2, i] = h2
-        buf[3, i] = h3; buf[4, i] = h4; buf[5, i] = h5
+        hist[k] = h0; hist[k + 1] = h1; hist[k + 2] = h2
+        hist[k + 3] = h3; hist[k + 4] = h4; hist[k + 5] = h5
         s0 += h0 - a0; s1 += h1 - a1; s2 += h2 - a2
         s3 += h3 - a3; s4 += h4 - a4; s5 += h5 - a5
-    for i in range(N):
-        for c in range(6):
-            hist[1 + 6 * i + c] = buf[c, i]
     mean += K * tr
     sigma[0] = s0 + mean; sigma[1] = s1 + mean; sigma[2] = s2 + mean
     sigma[3] = s3; sigma[4] = s4; sigma[5] = s5
@@ -239,9 +232,5 @@ def update_prepared(params, fac, buf, F_new, F_old, sigma, hist):
 def update_batch(params, F_new, F_old, dt, sigma, hist):
     """``update`` over n points: F_new, F_old (n,3,3), sigma (n,6), hist (n, 1+6N), in place."""
     fac = step_factors(params, dt)
-    n = F_new.shape[0]
-    nchunk = min(n, 64)
-    for ch in prange(nchunk):                     # one scratch per chunk of points
-        buf = np.empty((6, fac.shape[1]))
-        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
-            update_prepared(params, fac, buf, F_new[i], F_old[i], sigma[i], hist[i])
+    for i in prange(F_new.shape[0]):
+        update_prepared(params, fac, F_new[i], F_old[i], sigma[i], hist[i])
