@@ -5,13 +5,14 @@ import pytest
 
 from coupling.build import build_target
 from coupling.config import load_case
+from structure.large_deformation import LargeDeformation
 
 COARSE = ["target.mesh_params.size=0.05"]
 
 
 def plate_material(case, sets):
     cfg, _ = load_case(case, COARSE + sets)
-    (c,) = build_target(cfg).structure.contributors
+    (c,) = [c for c in build_target(cfg).structure.contributors if isinstance(c, LargeDeformation)]
     return c
 
 
