@@ -1,6 +1,7 @@
 """A case file's material keys reach the material model (issue 13, item 7): the Johnson-Cook
 reference strain rate and the adiabatic-heating option of the Zhou2019 plate, and the
 polycarbonate's regularisation; a bad value is a one-line error naming the key."""
+import numpy as np
 import pytest
 
 from coupling.build import build_target
@@ -25,12 +26,13 @@ def test_zhou_plate_states_its_rate_and_heat_and_they_can_be_changed():
 
 
 def test_polycarbonate_regularisation_from_the_case_file():
-    """failure_size = 25 mm on a 12.5 mm mesh: every point's failure strain doubles."""
-    c = plate_material("cwiklak2024_pc_plate_50ms", ["target.mesh_params.size=0.0125",
-                                                     "target.materials.plate.failure_size=0.025"])
+    """The case's failure_size 25 mm and localisation_strain 0.011 on a 12.5 mm mesh: every point
+    gets 0.011 + (0.025 - 0.011) x 25 / 12.5 = 0.039; with localisation_strain 0 it doubles."""
     from structure.polycarbonate import FAILURE_STRAIN
-    h = c.hist[:, FAILURE_STRAIN]
-    assert h.min() > 0 and abs(h.mean() / 0.05 - 1) < 0.1
+    fine = ["target.mesh_params.size=0.0125"]
+    for sets, expected in ((fine, 0.039), (fine + ["target.materials.plate.localisation_strain=0"], 0.05)):
+        h = plate_material("cwiklak2024_pc_plate_50ms", sets).hist[:, FAILURE_STRAIN]
+        assert np.allclose(h, expected, rtol=0.02)
 
 
 @pytest.mark.parametrize("key, value, message", [
