@@ -14,7 +14,8 @@ FIXED = [Fixed("clamped"), Fixed("sym_x", "x"), Fixed("sym_y", "y")]   # the qua
 COARSE_PC_PLATE = ["projectile.count=300", "projectile.mass=0.04", "projectile.diameter=0.03",
                    "projectile.length=0.06", "projectile.velocity=250", "target.mesh_params.length=0.16",
                    "target.mesh_params.width=0.16", "target.mesh_params.screws_per_side=3",
-                   "target.mesh_params.size=0.02", "target.materials.plate.failure_strain=0.01"]
+                   "target.mesh_params.size=0.02", "target.materials.plate.failure_strain=0.01",
+                   "target.materials.plate.localisation_strain=0"]   # below the low failure strain
 
 
 def box_mesh(nx, ny, nz, lx, ly, lz):
