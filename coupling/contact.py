@@ -240,13 +240,24 @@ def _signed_gap(e0, e1, e2, t, w, tris, normals, topo):
     return s * dist, s * e0 / dist, s * e1 / dist, s * e2 / dist
 
 
+# the contact's constants (``_particle_contact``'s ``params``)
+ZETA, D0, DEPTH = 0, 1, 2      # damping ratio, contact thickness [m], deepest gap pushed back [m]
+
+
 @njit(cache=True)
-def _particle_contact(px, pv, stiff, mass, zeta, nodes, nv, geo, topo, fmap, grid, d0, depth,
-                      force, face, weights, gap, shp, node_force):
-    """Forces on the particles and, by the face shape functions, their reactions on the nodes."""
+def _particle_contact(particles, surface, geo, topo, fmap, grid, params, out):
+    """Forces on the particles and, by the face shape functions, their reactions on the nodes.
+    particles (positions, velocities, penalty stiffnesses, masses), surface (node positions and
+    velocities), the surface's triangles ``geo``, edge/vertex ``topo``, face map ``fmap`` and
+    cell ``grid``, the constants ``params`` (ZETA, D0, DEPTH), and the outputs ``out`` (particle
+    forces, faces, weights, gaps, shape functions, node forces)."""
+    px, pv, stiff, mass = particles
+    nodes, nv = surface
     tris, normals, centres, radii = geo
     tface, fnodes, tuv = fmap
     lo, cs, shape, start, items = grid
+    zeta, d0, depth = params[ZETA], params[D0], params[DEPTH]
+    force, face, weights, gap, shp, node_force = out
     nx, ny, nz = shape[0], shape[1], shape[2]
     ics = 1.0 / cs
     reach = max(d0, depth)
@@ -391,7 +402,8 @@ class ContactSurface:
         geo = (self.tris, self.normals, self.centres, self.radii)
         topo = (self.tedge, self.enormal, self.erim, self.vnormal, self.vrim)
         grid = (self.lo, self.cs, self.shape, self.start, self.items)
-        _particle_contact(px, pv, stiffness, mass, float(zeta), self.nodes, node_v, geo, topo,
-                          (self.tface, self.fnodes, self.tuv), grid, self.d0, self.depth, force, face,
-                          weights, gap, shp, node_force)
+        params = np.array([float(zeta), self.d0, self.depth])
+        _particle_contact((px, pv, stiffness, mass), (self.nodes, node_v), geo, topo,
+                          (self.tface, self.fnodes, self.tuv), grid, params,
+                          (force, face, weights, gap, shp, node_force))
         return ContactResult(force, node_force, face, weights, gap, shp)
