@@ -40,6 +40,28 @@ from numba import njit, prange
 
 from . import johnson_cook, mooney_rivlin, polycarbonate, prony
 
+
+@njit(cache=True)
+def first_piola(f, s):
+    """First Piola stress P = J sigma F^-T = sigma cof(F) (3 x 3 tuple of rows) from F (3, 3)
+    and the Cauchy stress s (Voigt: 11, 22, 33, 23, 13, 12)."""
+    c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
+    c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
+    c02 = f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]
+    c10 = f[0, 2] * f[2, 1] - f[0, 1] * f[2, 2]
+    c11 = f[0, 0] * f[2, 2] - f[0, 2] * f[2, 0]
+    c12 = f[0, 1] * f[2, 0] - f[0, 0] * f[2, 1]
+    c20 = f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]
+    c21 = f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]
+    c22 = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
+    s00 = s[0]; s11 = s[1]; s22 = s[2]; s12 = s[3]; s02 = s[4]; s01 = s[5]
+    return ((s00 * c00 + s01 * c10 + s02 * c20, s00 * c01 + s01 * c11 + s02 * c21,
+             s00 * c02 + s01 * c12 + s02 * c22),
+            (s01 * c00 + s11 * c10 + s12 * c20, s01 * c01 + s11 * c11 + s12 * c21,
+             s01 * c02 + s11 * c12 + s12 * c22),
+            (s02 * c00 + s12 * c10 + s22 * c20, s02 * c01 + s12 * c11 + s22 * c21,
+             s02 * c02 + s12 * c12 + s22 * c22))
+
 JOHNSON_COOK, PLASTIC_KINEMATIC, PRONY, MOONEY_RIVLIN = 0, 1, 2, 3
 MATERIALS = {johnson_cook.JohnsonCook: JOHNSON_COOK,
              polycarbonate.PlasticKinematic: PLASTIC_KINEMATIC,
@@ -150,22 +172,7 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
                 else:
                     mooney_rivlin.update(params, Fn, Fo, dt, sl, hl)
                 f = Fn
-                c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
-                c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
-                c02 = f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]
-                c10 = f[0, 2] * f[2, 1] - f[0, 1] * f[2, 2]
-                c11 = f[0, 0] * f[2, 2] - f[0, 2] * f[2, 0]
-                c12 = f[0, 1] * f[2, 0] - f[0, 0] * f[2, 1]
-                c20 = f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]
-                c21 = f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]
-                c22 = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
-                s00 = sl[0]; s11 = sl[1]; s22 = sl[2]; s12 = sl[3]; s02 = sl[4]; s01 = sl[5]
-                p = ((s00 * c00 + s01 * c10 + s02 * c20, s00 * c01 + s01 * c11 + s02 * c21,
-                      s00 * c02 + s01 * c12 + s02 * c22),
-                     (s01 * c00 + s11 * c10 + s12 * c20, s01 * c01 + s11 * c11 + s12 * c21,
-                      s01 * c02 + s11 * c12 + s12 * c22),
-                     (s02 * c00 + s12 * c10 + s22 * c20, s02 * c01 + s12 * c11 + s22 * c21,
-                      s02 * c02 + s12 * c12 + s22 * c22))
+                p = first_piola(f, sl)
                 dw = 0.0
                 for i in range(3):
                     for j in range(3):

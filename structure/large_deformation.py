@@ -94,27 +94,10 @@ def piola_forces(F_new, F_old, sigma, dN, w, alive, P, wint, fe):
         for q in range(nq):
             k = e * nq + q
             f = F_new[k]
-            c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
-            c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
-            c02 = f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]
-            c10 = f[0, 2] * f[2, 1] - f[0, 1] * f[2, 2]
-            c11 = f[0, 0] * f[2, 2] - f[0, 2] * f[2, 0]
-            c12 = f[0, 1] * f[2, 0] - f[0, 0] * f[2, 1]
-            c20 = f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]
-            c21 = f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]
-            c22 = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
-            # cofactor matrix cof(F) = J F^-T, so P = sigma cof(F)
-            s = sigma[k]
-            s00 = s[0]; s11 = s[1]; s22 = s[2]; s12 = s[3]; s02 = s[4]; s01 = s[5]
-            p00 = s00 * c00 + s01 * c10 + s02 * c20
-            p01 = s00 * c01 + s01 * c11 + s02 * c21
-            p02 = s00 * c02 + s01 * c12 + s02 * c22
-            p10 = s01 * c00 + s11 * c10 + s12 * c20
-            p11 = s01 * c01 + s11 * c11 + s12 * c21
-            p12 = s01 * c02 + s11 * c12 + s12 * c22
-            p20 = s02 * c00 + s12 * c10 + s22 * c20
-            p21 = s02 * c01 + s12 * c11 + s22 * c21
-            p22 = s02 * c02 + s12 * c12 + s22 * c22
+            p = element_loop.first_piola(f, sigma[k])    # P = sigma cof(F), cof(F) = J F^-T
+            p00, p01, p02 = p[0]
+            p10, p11, p12 = p[1]
+            p20, p21, p22 = p[2]
             g = F_old[k]
             pk = P[k]
             dw = ((pk[0, 0] + p00) * (f[0, 0] - g[0, 0]) + (pk[0, 1] + p01) * (f[0, 1] - g[0, 1])

@@ -57,6 +57,7 @@ def test_summary_says_running_and_earlier_outputs_go(tmp_path, monkeypatch, caps
 
 
 def test_sigint_stops_at_the_end_of_a_step(tmp_path, monkeypatch, capsys):
+    before = signal.getsignal(signal.SIGINT)       # the default, or SIG_IGN under nohup / &
     signal_at_step(monkeypatch, 30, signal.SIGINT)
     rc = cli.main(["run", CASE, "--out", str(tmp_path), "--quiet", *sum((["--set", s] for s in TINY), [])])
     err = capsys.readouterr().err.strip()
@@ -68,7 +69,7 @@ def test_sigint_stops_at_the_end_of_a_step(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "last_state_00000.vtu").is_file()
     rows = (tmp_path / "history.csv").read_text().splitlines()
     assert 2 <= len(rows) - 1 and float(rows[-1].split(",")[0]) <= summary["time_end_s"]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+    assert signal.getsignal(signal.SIGINT) is before                      # handler restored
 
 
 def test_sigterm_from_outside(tmp_path):
