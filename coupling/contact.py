@@ -27,9 +27,8 @@ Theory Manual, "Sliding interfaces"); a uniform pressure gives int N_a p dA (Hex
 mid-edge 4/36, centre 16/36; bilinear 1/4 each). As dg/dx_a = -N_a u (xi, eta, n held), they are
 the gradient of the spring's energy k (d0 - g)^2 / 2 (conservative, symmetric); the damper takes the
 point's velocity v_f = sum_a N_a v_a, so the contact's work on both sides is f_i . (v_i - v_f);
-and sum_a N_a = 1 keeps particle and node forces equal and opposite to rounding. ``triangulate`` makes
-``FaceTriangles`` of triangles, quads (n, 4) or 9-node faces (n, 9: corners, mid-edges from corner
-0 -> 1 on, centre); (xi, eta) blend the triangle vertices' by the barycentric weights.
+and sum_a N_a = 1 keeps particle and node forces equal and opposite to rounding. The faces come as
+``face_triangles.FaceTriangles``; (xi, eta) blend the triangle vertices' by the barycentric weights.
 """
 from __future__ import annotations
 
@@ -39,11 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-_QUAD_UV = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [0.0, -1.0], [1.0, 0.0],
-                     [0.0, 1.0], [-1.0, 0.0], [0.0, 0.0]])      # (xi, eta) of the face nodes
-_SPLIT = {3: [[0, 1, 2]], 4: [[0, 1, 2], [0, 2, 3]],          # face nodes of each triangle
-          9: [[0, 4, 8], [0, 8, 7], [1, 5, 8], [1, 8, 4], [2, 6, 8], [2, 8, 5], [3, 7, 8], [3, 8, 6]]}
-
+from .face_triangles import triangulate
 
 @dataclass
 class ContactResult:
@@ -56,38 +51,6 @@ class ContactResult:
     weights: np.ndarray
     gap: np.ndarray
     shape: np.ndarray
-
-
-class FaceTriangles(np.ndarray):
-    """Triangles (n, 3) of node indices that split element faces, carrying the faces: ``faces``
-    (n_faces, 3, 4 or 9 nodes), ``face_of`` (n,) the face of each triangle and ``uv`` (n, 3, 2)
-    its vertices' face coordinates. Slices and views are plain triangles (``faces`` None)."""
-
-    def __new__(cls, tris, faces=None, face_of=None, uv=None):
-        obj = np.ascontiguousarray(tris, dtype=np.int64).view(cls)
-        obj.faces, obj.face_of, obj.uv = faces, face_of, uv
-        return obj
-
-    def __array_finalize__(self, obj):
-        self.faces = self.face_of = self.uv = None
-
-    def __reduce__(self):
-        return FaceTriangles, (np.asarray(self), self.faces, self.face_of, self.uv)
-
-
-def triangulate(faces):
-    """``FaceTriangles`` from triangles (n, 3), quads (n, 4) or 9-node faces (n, 9), outward by
-    the right-hand rule; returns (triangles, index of the parent face)."""
-    faces = np.asarray(faces, dtype=np.int64)
-    nn = faces.shape[1] if faces.ndim == 2 else 0
-    if nn not in _SPLIT:
-        raise ValueError(f"target.faces: expected triangles, quads or 9-node faces, got {nn} nodes per face")
-    split = np.array(_SPLIT[nn])
-    tris = np.concatenate([faces[:, s] for s in split])
-    parent = np.tile(np.arange(len(faces)), len(split))
-    ref = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) if nn == 3 else _QUAD_UV
-    uv = np.repeat(ref[split], len(faces), axis=0)
-    return FaceTriangles(tris, faces, parent, uv), parent
 
 
 def _edges(tris, n_nodes):
@@ -246,11 +209,10 @@ ZETA, D0, DEPTH = 0, 1, 2      # damping ratio, contact thickness [m], deepest g
 
 @njit(cache=True)
 def _particle_contact(particles, surface, geo, topo, fmap, grid, params, out):
-    """Forces on the particles and, by the face shape functions, their reactions on the nodes.
-    particles (positions, velocities, penalty stiffnesses, masses), surface (node positions and
-    velocities), the surface's triangles ``geo``, edge/vertex ``topo``, face map ``fmap`` and
-    cell ``grid``, the constants ``params`` (ZETA, D0, DEPTH), and the outputs ``out`` (particle
-    forces, faces, weights, gaps, shape functions, node forces)."""
+    """Forces on the particles (positions, velocities, penalty stiffnesses, masses) and, by the
+    face shape functions, their reactions on the surface's nodes (positions, velocities); the
+    constants in ``params`` (ZETA, D0, DEPTH); ``out``: forces, faces, weights, gaps, shape
+    functions, node forces."""
     px, pv, stiff, mass = particles
     nodes, nv = surface
     tris, normals, centres, radii = geo

@@ -18,12 +18,12 @@ import numpy as np
 
 from projectile.solver import Divergence
 
-from .contact import triangulate
+from .face_triangles import triangulate
 
 
 def contact_faces(quads, element):
     """The element faces the contact loads: Hex1 the quads themselves; Hex2 the 9-node faces
-    (corners, mid-edges from corner 0 -> 1 on, centre; ``contact.triangulate``'s order) rebuilt
+    (corners, mid-edges from corner 0 -> 1 on, centre; ``face_triangles.triangulate``'s order) rebuilt
     from their 4 sub-quads (corner, next mid-edge, centre, previous mid-edge, each outward, as
     ``Structure.surface`` and ``Erosion.exposed_faces`` give them), grouped by their centre node."""
     quads = np.asarray(quads, dtype=np.int64)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .contact import triangulate
+from .face_triangles import triangulate
 
 
 class RigidWall:

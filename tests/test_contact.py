@@ -3,7 +3,8 @@ force along the true separation from the closest point (the face normal inside a
 beyond the contact thickness, nearest face only."""
 import numpy as np
 
-from coupling.contact import ContactSurface, triangulate
+from coupling.contact import ContactSurface
+from coupling.face_triangles import triangulate
 
 
 def curved_surface(n=12):
