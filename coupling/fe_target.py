@@ -205,7 +205,7 @@ class StructureTarget:
             return {}
         return dict(punctured=bool(e.eroded), first_erosion_s=self.first_erosion_s,
                     eroded_elements=len(e.eroded), eroded_mass_kg=float(e.eroded_mass),
-                    eroded_energy_J=float(e.kinetic_loss + e.internal_loss))
+                    eroded_energy_J=float(e.removed_energy))
 
     def vtk(self):
         """(points, cells, point data) of the structure's mesh for ParaView: the hexahedra's corner
@@ -235,5 +235,5 @@ class StructureTarget:
             slip = [np.linalg.norm((lambda m: m - (m @ n) * n)(s.u[nodes].mean(axis=0))) for nodes in self._bolts]
             out["bolt_shear_elongation_max_m"] = float(max(slip))
         if self.erosion is not None:         # kinetic + internal energy the removed elements took
-            out["eroded_energy_J"] = self.erosion.kinetic_loss + self.erosion.internal_loss
+            out["eroded_energy_J"] = self.erosion.removed_energy
         return out

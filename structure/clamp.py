@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .boundary import quad_geometry, tributary_area
+from .boundary import tributary_area
 
 ELASTIC_SLIP = 0.005            # stick length / element length (Abaqus's default)
 
@@ -94,14 +94,15 @@ def friction_forces(u, nodes, capacity, k_t, f_old, u_old, f_int):
 
 
 @njit(cache=True)
-def bearing_forces(x, nodes, centre, radius, k_b, f_old, u_old, u, f_int):
-    """Rigid shank of ``radius`` about each node's hole ``centre`` (n, 2) in x, y: the push
-    k_b (radius - d) along the outward radius where the node is inside it; adds into f_int,
-    updates f_old (n, 2), u_old (n, 2); returns the step's work (trapezoidal) [J]."""
+def bearing_forces(X, u, nodes, centre, radius, k_b, f_old, u_old, f_int):
+    """Rigid shank of ``radius`` about each node's hole ``centre`` (n, 2) in x, y, the node at
+    X + u (flat reference positions and displacements): the push k_b (radius - d) along the
+    outward radius where the node is inside it; adds into f_int, updates f_old (n, 2), u_old
+    (n, 2); returns the step's work (trapezoidal) [J]."""
     work = 0.0
     for i in range(nodes.shape[0]):
         a = 3 * nodes[i]
-        r0, r1 = x[a] - centre[i, 0], x[a + 1] - centre[i, 1]
+        r0, r1 = X[a] + u[a] - centre[i, 0], X[a + 1] + u[a + 1] - centre[i, 1]
         d = math.sqrt(r0 * r0 + r1 * r1)
         f0, f1 = 0.0, 0.0
         if d < radius[i] and d > 0.0:
@@ -138,6 +139,7 @@ class BoltedClamp:
         self.k_t = self.capacity / (ELASTIC_SLIP * h)
         self.f_t, self.u_t = np.zeros((len(self.nodes), 2)), np.zeros((len(self.nodes), 2))
         self._set_up_bearing(holes, spec)
+        self._X = np.ascontiguousarray(s.X, dtype=np.float64).ravel()    # flat, for the kernel
         self.work = self.slip_work = 0.0
 
     def _set_up_bearing(self, holes, spec):
@@ -151,9 +153,7 @@ class BoltedClamp:
             if spec.hole_clearance >= r_h:
                 raise ValueError(f"target.clamp.hole_clearance = {spec.hole_clearance} m: not below "
                                  f"the hole radius {r_h:.4g} m of {g}, expected a clearance the bolt fits")
-            area, _ = quad_geometry(s.X, quads)
-            a_node = np.zeros(s.n_nodes)
-            np.add.at(a_node, quads.ravel(), np.repeat(area / 4.0, 4))
+            a_node = tributary_area(s.X, quads, s.n_nodes)
             nodes.append(own)
             centre.append(np.tile(c, (len(own), 1)))
             radius.append(np.full(len(own), r_h - spec.hole_clearance))
@@ -167,9 +167,8 @@ class BoltedClamp:
     # -- ForceContributor ---------------------------------------------------------------
     def add_force(self, u, v, dt, f_int) -> None:
         w, slip = friction_forces(u, self.nodes, self.capacity, self.k_t, self.f_t, self.u_t, f_int)
-        x = (self.structure.X.ravel() + u)
-        w += bearing_forces(x, self.hole_nodes, self.centre, self.radius, self.k_b, self.f_b,
-                            self.u_b, u, f_int)
+        w += bearing_forces(self._X, u, self.hole_nodes, self.centre, self.radius, self.k_b,
+                            self.f_b, self.u_b, f_int)
         self.work += w
         self.slip_work += slip
 

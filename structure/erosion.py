@@ -91,6 +91,11 @@ class Erosion:
         if attach:
             structure.add_after_step(self.update)
 
+    @property
+    def removed_energy(self) -> float:
+        """Energy the eroded elements took out [J]: kinetic_loss + internal_loss."""
+        return self.kinetic_loss + self.internal_loss
+
     # -- criterion ----------------------------------------------------------------------
     def failed_points(self) -> np.ndarray:
         """(ne, nq) whether each point has failed (see the module docstring)."""
