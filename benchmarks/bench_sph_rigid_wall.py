@@ -18,8 +18,12 @@ particles; birdstrike's wall is a mesh. The ratios are therefore given per step 
 With ``--pysph`` each round measures birdstrike before and after PySPH and takes the mean of the
 two, so that a steady drift of the machine's speed cancels in the ratios.
 
+``--baseline REV`` times the SPH solver of git revision REV (``projectile/`` as it was there,
+``baseline.py``) on the same bird in each round, between two runs of the current one (the mean of
+those two against it, so that a steady drift cancels), and prints the ratios' median and range.
+
     python benchmarks/bench_sph_rigid_wall.py [--count 15872] [--steps 200] [--pysph pysph-venv/bin/python]
-        [--repeat N]
+        [--repeat N] [--baseline REV]
 """
 from __future__ import annotations
 
@@ -44,8 +48,12 @@ def main():
     ap.add_argument("--pysph", default="", help="python of a PySPH 1.0b2 venv to run the peer")
     ap.add_argument("--repeat", type=int, default=1,
                     help="rounds of (birdstrike, PySPH) run back to back; the ratios' median and range at the end")
+    ap.add_argument("--baseline", default="", metavar="REV",
+                    help="also time projectile/ as of git revision REV, side by side in each round")
     args = ap.parse_args()
     runs = {"case model": [], "peer model": PEER_MODEL}
+    if args.baseline:
+        return compare_baseline(args, runs)
     ratios = {name: [] for name in runs}
     for _ in range(args.repeat):
         ours = {name: measure(args, sets) for name, sets in runs.items()}
@@ -89,9 +97,38 @@ PEER_MODEL = ["projectile.density=1000", "projectile.velocity=100", "projectile.
               "projectile.numerics.artificial_stress=0"]
 
 
-def measure(args, sets):
+def compare_baseline(args, runs):
+    """Each round: current, revision ``args.baseline``, current; print the current / baseline ratio
+    of particle-steps/s (the mean of the two current runs against the baseline's) per model."""
+    import baseline
+    old = baseline.load(args.baseline, "projectile", "solver").solver.SPHSolver
+    ratios = {name: [] for name in runs}
+    for r in range(args.repeat):
+        for name, sets in runs.items():
+            a = measure(args, sets)[0]
+            b = measure(args, sets, old, f"{name}, {args.baseline}")[0]
+            c = measure(args, sets)[0]
+            ratios[name].append(0.5 * (a + c) / b)
+            print(f"round {r + 1} ({name}): current / {args.baseline} = {ratios[name][-1]:.3f}")
+    for name, q in ratios.items():
+        q = np.array(q)
+        print(f"over {len(q)} rounds ({name}): current / {args.baseline} particle-steps/s median {np.median(q):.3f} "
+              f"({q.min():.3f}-{q.max():.3f})")
+
+
+def measure(args, sets, solver_class=None, label=None):
     """Run the bird into the wall, then time ``args.steps`` steps in contact; print and return
-    (particle-steps/s, steps/s)."""
+    (particle-steps/s, steps/s). ``solver_class``: another SPH solver (``--baseline``)."""
+    import coupling.build
+    current = coupling.build.SPHSolver
+    coupling.build.SPHSolver = solver_class or current
+    try:
+        return _measure(args, sets, label or ("peer model" if sets else "case model"))
+    finally:
+        coupling.build.SPHSolver = current
+
+
+def _measure(args, sets, label):
     raw = apply_sets(load_raw("pernas2020_rigid_150ms"), [f"projectile.count={args.count}"] + sets)
     if sets:  # the peer's model replaces the case's: drop the case's own constants
         raw["projectile"]["eos"].pop("C1")
@@ -127,7 +164,7 @@ def measure(args, sets):
     renewals = solver.rebuilds - renewals
     n = st.n
     ps = n * args.steps / total
-    print(f"birdstrike ({'peer model' if sets else 'case model'}): {n} particles, {args.steps} steps, {total:.2f} s stepping "
+    print(f"birdstrike ({label}): {n} particles, {args.steps} steps, {total:.2f} s stepping "
           f"(set-up + compile/cache load + approach {warm:.1f} s)")
     print(f"  {ps / 1e6:.3f} M particle-steps/s, {pairs / total / 1e6:.1f} M pair-evaluations/s "
           f"({pairs / n / args.steps:.1f} neighbours per particle)")

@@ -74,27 +74,87 @@ OFV, OT, OHV, ODR = 11, 12, 15, 16
 SCRATCH_ROWS = 17
 
 
+# the pair loop's constants (``pair_params``); the density diffusion and the artificial stress are
+# passed apart, as None when off, so that their terms are compiled out
+H, KERNEL, ALPHA, BETA, ETA, W_DP = range(6)
+N_PARAMS = 6
+
+
+def pair_params(h, kernel_id, alpha, beta, eta, w_dp) -> np.ndarray:
+    """The pair loop's constants in one array: smoothing length h [m], the kernel's id
+    (``kernels.kernel_id``), the Monaghan viscosity's alpha and beta, the Newtonian viscosity eta
+    [Pa s] and the kernel's value at the particle spacing W(dp) [1/m^3]."""
+    p = np.zeros(N_PARAMS)
+    p[H], p[KERNEL], p[ALPHA], p[BETA], p[ETA], p[W_DP] = h, kernel_id, alpha, beta, eta, w_dp
+    return p
+
+
 @njit(fastmath=True, error_model="numpy", cache=True, inline="always")
-def _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy, vz, rhoi, rhoj, iri, irj,
-          pri, prj, ci, cj, k=F64):
-    """The pair terms that do not need the deviatoric stress: (grad W / r_ij factor, v.r, the scalar
-    of the momentum equation, the Morris viscosity factor K), in the precision of the arguments
-    and of ``k`` (``kernels.constants``)."""
+def monaghan_viscosity(vdotr, h, c_mean, inv_r2_eps, inv_rho_mean, alpha, beta, k):
+    """Monaghan 1992 artificial viscosity, Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij with
+    mu_ij = h min(v_ij . r_ij, 0) / (r^2 + 0.01 h^2), so zero for a pair that separates; c_ij and
+    rho_ij are the pair's means, ``inv_r2_eps`` = 1 / (r^2 + 0.01 h^2), ``inv_rho_mean`` = 1 / rho_ij."""
+    mu = h * min(vdotr, k[ZERO]) * inv_r2_eps
+    return (-alpha * c_mean * mu + beta * mu * mu) * inv_rho_mean
+
+
+@njit(fastmath=True, error_model="numpy", cache=True, inline="always")
+def monaghan_artificial_stress(pr2_i, pr2_j, w_ratio, eps_as, k):
+    """Monaghan 2000 artificial stress, isotropic form: (R_i + R_j) f_ij^n with n = 4,
+    R = eps max(-P / rho^2, 0) (only a particle in tension) and f_ij = W(r_ij) / W(dp) (``w_ratio``)."""
+    f = w_ratio * w_ratio
+    return eps_as * (max(-pr2_i, k[ZERO]) + max(-pr2_j, k[ZERO])) * f * f
+
+
+@njit(fastmath=True, error_model="numpy", cache=True, inline="always")
+def morris_viscosity(eta, fac, r2, inv_r2_eps, irho_i, irho_j, k):
+    """Morris, Fox & Zhu 1997 Newtonian viscosity: K_ij = 2 (eta_i + eta_j) / (rho_i rho_j)
+    (r_ij . grad W) / (r^2 + 0.01 h^2) / 2 = 2 eta F r^2 / ((r^2 + 0.01 h^2) rho_i rho_j) <= 0,
+    with grad W = F r_ij; particle i then gets dv_i/dt += m_j K_ij v_ij."""
+    return k[TWO] * eta * fac * r2 * inv_r2_eps * irho_i * irho_j
+
+
+@njit(fastmath=True, error_model="numpy", cache=True, inline="always")
+def delta_sph_diffusion(rho_i, rho_j, fac):
+    """Molteni & Colagrossi 2009 delta-SPH density diffusion of the pair: with
+    psi_ij = 2 (rho_j - rho_i) (x_j - x_i) / r^2 and grad W = F r_ij, psi_ij . grad_i W = -2 (rho_j - rho_i) F.
+    Returns D = 2 (rho_j - rho_i) F: i's diffusion sum takes -V_j D, j's +V_i D (times delta h c0)."""
+    return 2.0 * (rho_j - rho_i) * fac
+
+
+@njit(fastmath=True, error_model="numpy", cache=True, inline="always")
+def _pair(kid, c, eps_as, d, v, fi, fj, k=F64):
+    """The pair terms that do not need the deviatoric stress, in the precision of the arguments and of
+    ``k`` (``kernels.constants``): returns (F of grad W = F r_ij, v_ij . r_ij, the momentum
+    equation's scalar P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij + (R_i + R_j) f^4 (Monaghan 1992), the Morris
+    factor K_ij). ``c`` = (h, 1/h^4, 1/(h^3 W(dp)), 0.01 h^2, alpha, beta, eta); ``d``, ``v`` = r_ij and
+    v_ij; ``fi``, ``fj`` = (rho, 1/rho, P/rho^2, c) of i and j; ``eps_as`` None: no artificial stress."""
+    h, sd, sw_dp, eps2, alpha, beta, eta = c
+    dx, dy, dz = d
+    rhoi, iri, pri, ci = fi
+    rhoj, irj, prj, cj = fj
     r2 = dx * dx + dy * dy + dz * dz
     r = np.sqrt(r2)
     wq, dq = shape(kid, r / h, k)
     fac = sd * dq / r
-    vdotr = vx * dx + vy * dy + vz * dz
+    vdotr = v[0] * dx + v[1] * dy + v[2] * dz
     srho = rhoi + rhoj
-    ie = k[ONE] / ((r2 + eps2) * srho)                 # 1 / ((r^2 + 0.01 h^2) (rho_i + rho_j))
-    mu = h * min(vdotr, k[ZERO]) * srho * ie
-    scal = pri + prj + (-alpha * k[HALF] * (ci + cj) * mu + beta * mu * mu) * k[TWO] * (r2 + eps2) * ie
+    ie = k[ONE] / ((r2 + eps2) * srho)                 # one division for both reciprocals below
+    inv_r2_eps = srho * ie
+    scal = pri + prj + monaghan_viscosity(vdotr, h, k[HALF] * (ci + cj), inv_r2_eps, k[TWO] * (r2 + eps2) * ie,
+                                          alpha, beta, k)
     if eps_as is not None:                              # (None: no artificial stress, compiled out)
-        f = sw_dp * wq
-        f = f * f
-        scal += eps_as * (max(-pri, k[ZERO]) + max(-prj, k[ZERO])) * f * f
-    kv = k[TWO] * eta * fac * r2 * srho * ie * iri * irj
+        scal += monaghan_artificial_stress(pri, prj, sw_dp * wq, eps_as, k)
+    kv = morris_viscosity(eta, fac, r2, inv_r2_eps, iri, irj, k)
     return fac, vdotr, scal, kv
+
+
+@njit(fastmath=True, error_model="numpy", cache=True, inline="always")
+def _constants(params, f):
+    """``_pair``'s ``c`` from the parameter array, in the floating type ``f``."""
+    h = params[H]
+    return (f(h), f(1.0 / (h * h * h * h)), f(1.0 / (h * h * h * params[W_DP])), f(0.01 * h * h),
+            f(params[ALPHA]), f(params[BETA]), f(params[ETA]))
 
 
 @njit(fastmath=True, error_model="numpy", cache=True, inline="always")
@@ -111,12 +171,9 @@ def _add_j(buf, j, mi, vi, fv, tx, ty, tz, hv, dr):
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta, diffuse):
+def _flush(i, m, idx, pos, rec, scr, buf, params, eps_as, diffuse):
     """Compute the ``m`` pairs (i, idx[:m]) of a bird without strength and add them to both sides
     in ``buf``: gather into the scratch, a vectorised loop over it, then both halves."""
-    sd = 1.0 / (h * h * h * h)
-    sw_dp = 1.0 / (h * h * h * w_dp)
-    eps2 = 0.01 * h * h
     B = BATCH
     for k in range(m):                                  # (2) gather
         j = idx[k]
@@ -126,14 +183,15 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
             scr[(GV + c) * B + k] = rec[j, V + c]
     xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
     vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
-    rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
+    rhoi, vi = rec[i, RHO], rec[i, VOL]
     f4 = np.float32
-    h4, sd4, sw4, e24, al4, be4, et4 = f4(h), f4(sd), f4(sw_dp), f4(eps2), f4(alpha), f4(beta), f4(eta)
+    kid = int(params[KERNEL])
+    c4 = _constants(params, f4)
     if eps_as is None:
         ea4 = None
     else:
         ea4 = f4(eps_as)
-    rhoi4, iri4, pri4, ci4 = f4(rhoi), f4(iri), f4(pri), f4(ci)
+    fi4 = (f4(rhoi), f4(rec[i, IRHO]), f4(rec[i, PR2]), f4(rec[i, C]))
     for k in range(m):                                  # (2) pair terms, vectorised, in float32
         dx = f4(xi - scr[GX * B + k])
         dy = f4(yi - scr[(GX + 1) * B + k])
@@ -142,20 +200,20 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
         vy = vyi - scr[(GV + 1) * B + k]
         vz = vzi - scr[(GV + 2) * B + k]
         rhoj = scr[GRHO * B + k]
-        fac, vdotr, scal, kv = _pair(kid, h4, sd4, sw4, e24, al4, be4, ea4, et4, dx, dy, dz, f4(vx), f4(vy), f4(vz),
-                                     rhoi4, f4(rhoj), iri4, f4(scr[GIRHO * B + k]), pri4, f4(scr[GPR2 * B + k]), ci4,
-                                     f4(scr[GC * B + k]), F32)
+        v4 = (f4(vx), f4(vy), f4(vz))
+        fj4 = (f4(rhoj), f4(scr[GIRHO * B + k]), f4(scr[GPR2 * B + k]), f4(scr[GC * B + k]))
+        fac, vdotr, scal, kv = _pair(kid, c4, ea4, (dx, dy, dz), v4, fi4, fj4, F32)
         sf = scal * fac
-        tx = np.float64(sf * dx - kv * f4(vx))
-        ty = np.float64(sf * dy - kv * f4(vy))
-        tz = np.float64(sf * dz - kv * f4(vz))
+        tx = np.float64(sf * dx - kv * v4[0])
+        ty = np.float64(sf * dy - kv * v4[1])
+        tz = np.float64(sf * dz - kv * v4[2])
         scr[OFV * B + k] = fac * vdotr
         scr[OT * B + k] = tx
         scr[(OT + 1) * B + k] = ty
         scr[(OT + 2) * B + k] = tz
         scr[OHV * B + k] = 0.5 * (vx * tx + vy * ty + vz * tz)  # in float64: sum m (v.a + de) = 0 exactly
         if diffuse is not None:
-            scr[ODR * B + k] = 2.0 * (rhoj - rhoi) * fac
+            scr[ODR * B + k] = delta_sph_diffusion(rhoi, rhoj, fac)
     mi = vi * rhoi
     drho = dif = ax = ay = az = de = 0.0
     for k in range(m):                                  # (3) both halves
@@ -188,16 +246,16 @@ def _flush(i, m, idx, pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, w_dp, eta, diffuse):
+def _flush_strength(i, m, idx, pos, rec, acc, buf, params, eps_as, diffuse):
     """The same for a bird with a deviatoric stress (and so the velocity gradient): one scalar
     loop that adds each pair to both sides at once (the 15 terms per pair do not pay for a
     vectorised pass through the scratch); ``acc`` (BUF_WIDTH or more) takes i's sums."""
-    sd = 1.0 / (h * h * h * h)
-    sw_dp = 1.0 / (h * h * h * w_dp)
-    eps2 = 0.01 * h * h
+    kid = int(params[KERNEL])
+    c = _constants(params, np.float64)
     xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
     vxi, vyi, vzi = rec[i, V], rec[i, V + 1], rec[i, V + 2]
-    rhoi, pri, ci, vi, iri = rec[i, RHO], rec[i, PR2], rec[i, C], rec[i, VOL], rec[i, IRHO]
+    rhoi, vi = rec[i, RHO], rec[i, VOL]
+    fi = (rhoi, rec[i, IRHO], rec[i, PR2], rec[i, C])
     mi = vi * rhoi
     acc[:BUF_WIDTH] = 0.0
     for k in range(m):
@@ -209,8 +267,8 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
         vy = vyi - rec[j, V + 1]
         vz = vzi - rec[j, V + 2]
         rhoj = rec[j, RHO]
-        fac, vdotr, scal, kv = _pair(kid, h, sd, sw_dp, eps2, alpha, beta, eps_as, eta, dx, dy, dz, vx, vy,
-                                     vz, rhoi, rhoj, iri, rec[j, IRHO], pri, rec[j, PR2], ci, rec[j, C])
+        fac, vdotr, scal, kv = _pair(kid, c, eps_as, (dx, dy, dz), (vx, vy, vz), fi,
+                                     (rhoj, rec[j, IRHO], rec[j, PR2], rec[j, C]))
         gx = fac * dx
         gy = fac * dy
         gz = fac * dz
@@ -238,7 +296,7 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
         if diffuse is None:
             dr = None
         else:
-            dr = 2.0 * (rhoj - rhoi) * fac
+            dr = delta_sph_diffusion(rhoi, rhoj, fac)
             acc[DIF] -= dr * vj
         _add_j(buf, j, mi, vi, fv, t0, t1, t2, hv, dr)
         v3 = (vx, vy, vz)
@@ -253,12 +311,15 @@ def _flush_strength(i, m, idx, pos, rec, acc, buf, kid, h, alpha, beta, eps_as, 
 
 
 @njit(fastmath=True, error_model="numpy", cache=True)
-def _chunk(i0, i1, rec, pos, lists, count, inner, h, kid, alpha, beta, eps_as, w_dp, strength, eta, diffuse, buf, scr,
-           keep, near):
-    """Every pair (i, j) of the half lists with i in [i0, i1) and r_ij < 2h; both halves go to this
-    worker's ``buf``; ``scr`` is the worker's batch scratch, ``keep`` and ``near`` (a list's
-    length) its distance test and compacted list. Returns the number of ordered interactions
-    computed (two per pair)."""
+def _chunk(i0, i1, rec, pos, half, params, eps_as, diffuse, work):
+    """Every pair (i, j) of the half lists ``half`` = (lists, count, inner) with i in [i0, i1) and
+    r_ij < 2h; both halves go to this worker's ``work`` = (buf, scr, keep, near): its accumulation
+    buffer, batch scratch, distance test and compacted list (a list's length). Returns the number
+    of ordered interactions computed (two per pair)."""
+    lists, count, inner = half
+    buf, scr, keep, near = work
+    strength = rec.shape[1] == REC_WIDTH
+    h = params[H]
     support2 = 4.0 * h * h
     total = 0
     for i in range(i0, i1):
@@ -279,40 +340,39 @@ def _chunk(i0, i1, rec, pos, lists, count, inner, h, kid, alpha, beta, eps_as, w
         for k0 in range(0, m, BATCH):
             nb = min(BATCH, m - k0)
             if strength:
-                _flush_strength(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta,
-                                diffuse)
+                _flush_strength(i, nb, near[k0:], pos, rec, scr, buf, params, eps_as, diffuse)
             else:
-                _flush(i, nb, near[k0:], pos, rec, scr, buf, kid, h, alpha, beta, eps_as, w_dp, eta, diffuse)
+                _flush(i, nb, near[k0:], pos, rec, scr, buf, params, eps_as, diffuse)
         total += 2 * m
     return total
 
 
 @njit(parallel=True, fastmath=True, error_model="numpy", cache=True)
-def interact(rec, pos, lists, count, inner, h, kid, alpha, beta, delta_hc0, eps_as, w_dp, strength, eta, bufs, scratch,
-             out):
-    """Rates of all particles into ``out`` from the half lists ``lists[i, :count[i]]``
-    (``neighbours.half_lists``, built with a reach above 2h), of which the first ``inner[i]``,
-    built within 2h - skin, are taken without a distance test (beyond 2h the kernel adds
-    nothing). ``delta_hc0`` (delta h c0 of the diffusion) and ``eps_as`` (the artificial stress
-    epsilon) may be None: the term is then compiled out. For a bird with strength ``rec`` is
-    (n, REC_WIDTH), ``out`` (n, OUT_WIDTH) and ``bufs`` (n_workers, n, BUF_WIDTH), one
-    accumulation buffer per parallel worker; without strength they have FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH
-    columns (halving the memory each pass touches). ``scratch`` (n_workers, SCRATCH_ROWS
-    BATCH) is the workers' batch space. The particles are cut into 16 blocks per worker, dealt
-    out round-robin, so that workers share the dense and the sparse parts of the bird alike.
-    Returns the ordered interactions computed."""
+def interact(rec, pos, half, params, delta_hc0, eps_as, bufs, scratch, out):
+    """Rates of all particles into ``out`` from the half lists ``half`` = (lists, count, inner),
+    ``lists[i, :count[i]]`` (``neighbours.half_lists``, built with a reach above 2h), of which the
+    first ``inner[i]``, built within 2h - skin, are taken without a distance test (beyond 2h the
+    kernel adds nothing). ``params``: ``pair_params``. ``delta_hc0`` (delta h c0 of the diffusion)
+    and ``eps_as`` (the artificial stress epsilon) may be None: the term is then compiled out. For
+    a bird with strength ``rec`` is (n, REC_WIDTH), ``out`` (n, OUT_WIDTH) and ``bufs`` (n_workers,
+    n, BUF_WIDTH), one accumulation buffer per parallel worker; without strength they have
+    FLUID_REC_WIDTH, FLUID_OUT_WIDTH and FLUID_BUF_WIDTH columns (halving the memory each pass
+    touches). ``scratch`` (n_workers, SCRATCH_ROWS BATCH) is the workers' batch space. The
+    particles are cut into 16 blocks per worker, dealt out round-robin, so that workers share the
+    dense and the sparse parts of the bird alike. Returns the ordered interactions computed."""
     n = rec.shape[0]
     nchunk = bufs.shape[0]
     nblock = 16 * nchunk
     counts = np.zeros(nchunk, np.int64)
+    strength = rec.shape[1] == REC_WIDTH
     used = BUF_WIDTH - 1 if strength else DIF + 1  # drho, a, de, diffusion (+ grad v)
+    width = half[0].shape[1]
     for t in prange(nchunk):
         bufs[t, :, :used] = 0.0
-        keep = np.empty(lists.shape[1], np.int64)
-        near = np.empty(lists.shape[1], np.int64)
+        work = (bufs[t], scratch[t], np.empty(width, np.int64), np.empty(width, np.int64))
         for b in range(t, nblock, nchunk):
-            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, lists, count, inner, h, kid, alpha,
-                                beta, eps_as, w_dp, strength, eta, delta_hc0, bufs[t], scratch[t], keep, near)
+            counts[t] += _chunk(b * n // nblock, (b + 1) * n // nblock, rec, pos, half, params, eps_as, delta_hc0,
+                                work)
     for i in prange(n):
         for k in range(5):
             acc = 0.0

@@ -21,7 +21,7 @@ from numba import njit, prange
 from . import kernels, leapfrog
 from .eos import pressure_sound
 from .interactions import (BATCH, BUF_WIDTH, C, FLUID_BUF_WIDTH, FLUID_OUT_WIDTH, FLUID_REC_WIDTH, IRHO,
-                           OUT_WIDTH, PR2, REC_WIDTH, RHO, S, SCRATCH_ROWS, V, VOL, interact)
+                           OUT_WIDTH, PR2, REC_WIDTH, RHO, S, SCRATCH_ROWS, V, VOL, interact, pair_params)
 from .neighbours import cell_sort, half_lists
 from .renewal import REACH, boxes, spread, unlisted_pair_within
 from .state import ParticleState
@@ -161,6 +161,8 @@ class SPHSolver:
         self._inner = np.zeros(state.n, np.int64)
         self.rebuilds = 0
         self.w_dp = kernels.w(self.kid, spacing, self.h)
+        self._pair_params = pair_params(self.h, self.kid, numerics.alpha, numerics.beta,
+                                        self.strength_params[0] if self.strength_id == FLUID else 0.0, self.w_dp)
         self.lost_radius = lost_radius
         self.centre = state.x.mean(axis=0)
         self.rho_floor = numerics.density_floor * float(state.rho.min())
@@ -194,11 +196,9 @@ class SPHSolver:
         pack(st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params, self.num.tension_cutoff,
              self._strong, self._rec, st.p, st.c)
         t0 = time.perf_counter()
-        self.pairs = interact(self._rec, st.x, self._lists, self._count, self._inner, self.h, self.kid, self.num.alpha,
-                              self.num.beta, self.num.delta * self.h * self.c0 if self.num.delta > 0 else None,
+        self.pairs = interact(self._rec, st.x, (self._lists, self._count, self._inner), self._pair_params,
+                              self.num.delta * self.h * self.c0 if self.num.delta > 0 else None,
                               self.num.artificial_stress if self.num.artificial_stress > 0 else None,
-                              self.w_dp, self._strong,
-                              self.strength_params[0] if self.strength_id == FLUID else 0.0,
                               self._bufs, self._scratch, self._out)
         self.last_pair_time = time.perf_counter() - t0
         out = self._out

@@ -4,6 +4,10 @@ SI units everywhere (m, kg, s, Pa, N, J). Operators (lumped mass, linear-elastic
 ties, springs) are assembled once with scikit-fem; stepping is plain arrays (``explicit.py``).
 Knows nothing of the projectile (SPH) side.
 """
+import os
+
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")    # idle OpenMP workers sleep (as ``projectile``)
+
 from .boundary import Fixed, Rayleigh, Spring, Tie
 from .explicit import ForceContributor, Structure
 from .linear_elastic import MATERIALS, ElasticMaterial, get_material
