@@ -64,8 +64,13 @@ def _edges(tris, n_nodes):
 
 
 @njit(cache=True, inline="always")
-def _closest_on_triangle(p0, p1, p2, a0, a1, a2, b0, b1, b2, c0, c1, c2):
-    """Closest point on triangle abc to p, as barycentric weights (Ericson 2005), on scalars."""
+def _closest_on_triangle(p, a, b, c):
+    """Closest point on triangle abc to p, as barycentric weights (Ericson 2005); each point a
+    tuple of its three coordinates."""
+    p0, p1, p2 = p
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    c0, c1, c2 = c
     ab0, ab1, ab2 = b0 - a0, b1 - a1, b2 - a2
     ac0, ac1, ac2 = c0 - a0, c1 - a1, c2 - a2
     ap0, ap1, ap2 = p0 - a0, p1 - a1, p2 - a2
@@ -151,9 +156,15 @@ def _face_grid(nodes, tris, lo, cs, shape, pad):
 
 
 @njit(cache=True, inline="always")
-def _nearest(p0, p1, p2, nodes, tris, normals, centres, radii, start, items, c, g_lo, g_hi, i, weights, gap):
-    """The triangle nearest to p among those of cell c with a plane gap in (g_lo, g_hi) (its index,
-    or -1), with the barycentric weights of its closest point in weights[i], its plane gap in gap[i]."""
+def _nearest(p, nodes, geo, cells, c, g_lo, g_hi, i, hit):
+    """The triangle nearest to p (a tuple of 3) among those of cell c (``cells`` = the grid's CSR
+    start and items) with a plane gap in (g_lo, g_hi) (its index, or -1); ``geo`` = the triangles,
+    their normals, centres and bounding radii; ``hit`` = (weights, gap): the barycentric weights of
+    the closest point go to weights[i], its plane gap to gap[i]."""
+    p0, p1, p2 = p
+    tris, normals, centres, radii = geo
+    start, items = cells
+    weights, gap = hit
     best, bt = max(g_lo * g_lo, g_hi * g_hi), -1
     for k in range(start[c], start[c + 1]):
         t = items[k]
@@ -166,9 +177,9 @@ def _nearest(p0, p1, p2, nodes, tris, normals, centres, radii, start, items, c, 
         dc = math.sqrt((p0 - centres[t, 0]) ** 2 + (p1 - centres[t, 1]) ** 2 + (p2 - centres[t, 2]) ** 2)
         if dc - radii[t] > 0.0 and (dc - radii[t]) ** 2 >= best:
             continue
-        la, lb, lc = _closest_on_triangle(p0, p1, p2, nodes[na, 0], nodes[na, 1], nodes[na, 2],
-                                          nodes[nb, 0], nodes[nb, 1], nodes[nb, 2],
-                                          nodes[nc, 0], nodes[nc, 1], nodes[nc, 2])
+        la, lb, lc = _closest_on_triangle(p, (nodes[na, 0], nodes[na, 1], nodes[na, 2]),
+                                          (nodes[nb, 0], nodes[nb, 1], nodes[nb, 2]),
+                                          (nodes[nc, 0], nodes[nc, 1], nodes[nc, 2]))
         e0 = p0 - (la * nodes[na, 0] + lb * nodes[nb, 0] + lc * nodes[nc, 0])
         e1 = p1 - (la * nodes[na, 1] + lb * nodes[nb, 1] + lc * nodes[nc, 1])
         e2 = p2 - (la * nodes[na, 2] + lb * nodes[nb, 2] + lc * nodes[nc, 2])
@@ -238,8 +249,7 @@ def _particle_contact(particles, surface, geo, topo, fmap, grid, params, out):
         # the faces that can push (-depth < g < d0) first; behind an edge or vertex deeper than d0,
         # also those in front (g >= d0) that may be nearer and so decide the side (rare)
         for g_hi in (d0, reach):
-            t = _nearest(p0, p1, p2, nodes, tris, normals, centres, radii, start, items, c, -reach, g_hi,
-                         i, weights, gap)
+            t = _nearest((p0, p1, p2), nodes, geo, (start, items), c, -reach, g_hi, i, (weights, gap))
             if t < 0:
                 break
             f = tface[t]                         # the face's own point there, sum N_a x_a

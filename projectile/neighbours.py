@@ -117,15 +117,20 @@ def row_range(start, cc, row, x0, x1):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def half_lists(x, start, dense, cc, nx, ny, nz, rx, ryz, rc, r_in, nblock, lists, count, inner):
-    """Verlet lists of the sorted particles: ``lists[i, :count[i]]`` are the j > i within ``rc``
-    (a half list: each pair once), from the neighbour rows of higher index (``rx`` cells each way
-    along x, ``ryz`` rows each way across) and the own row above i; the first ``inner[i]`` of them
-    lie within ``r_in``. Returns the largest count; where it exceeds ``lists.shape[1]`` the lists
-    are incomplete and the caller enlarges them.
+def half_lists(x, grid, reach, radii, nblock, lists, count, inner):
+    """Verlet lists of the sorted particles:
+    ``lists[i, :count[i]]`` are the j > i within rc (a half list: each pair once), from the
+    neighbour rows of higher index (``reach`` = (rx, ryz): rx cells each way along x, ryz rows each
+    way across) and the own row above i; the first ``inner[i]`` of them lie within r_in
+    (``radii`` = (rc, r_in)). ``grid`` = (start, dense, cc, nx, ny, nz) of ``cell_sort``. Returns
+    the largest count; where it exceeds ``lists.shape[1]`` the lists are incomplete and the caller
+    enlarges them.
 
     The particles are cut into ``nblock`` blocks of consecutive particles, so that a block walks its
     rows in order (the sparse grid's windows slide forward along a row)."""
+    start, dense, cc, nx, ny, nz = grid
+    rx, ryz = reach
+    rc, r_in = radii
     n = x.shape[0]
     cap = lists.shape[1]
     last = cap - 1

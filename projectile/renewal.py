@@ -162,11 +162,12 @@ def _closed_pairs(a, b, need, start, ref, cur, dev, rad, bbox, s2, rc2):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def unlisted_pair_within(x, start, members, ref, near_start, near, thr, h, rc, cur, dev, mu, rad, bbox):
+def unlisted_pair_within(x, boxes_, h, rc, cur, dev, mu, rad, bbox):
     """True if a pair built at or beyond ``rc`` is now closer than 2h (tests 2 and 3 above, for
-    the box pairs of ``boxes``; the caller has checked the global bound for the rest). ``cur``
-    (n, 3), ``dev`` (n), ``mu`` (n_box, 3), ``rad`` (n_box) and ``bbox`` (n_box, 6) are work
-    space."""
+    the box pairs of ``boxes_``, what ``boxes`` returns; the caller has checked the global bound
+    for the rest). ``cur`` (n, 3), ``dev`` (n), ``mu`` (n_box, 3), ``rad`` (n_box) and ``bbox``
+    (n_box, 6) are work space."""
+    start, members, ref, near_start, near, thr = boxes_
     nbox = start.shape[0] - 1
     for b in prange(nbox):
         _box_statistics(b, x, start, members, ref, cur, dev, mu, rad, bbox)

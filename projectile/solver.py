@@ -82,10 +82,15 @@ class Numerics:
 
 
 @njit(parallel=True, cache=True)
-def pack(v, m, rho, e, s, eos_id, eos_params, p_cut, strength, rec, p, c):
-    """Pressure and sound speed from the EOS (P held at the tension cut-off ``p_cut``) and each
+def pack(fields, eos, p_cut, rec, p, c):
+    """Pressure and sound speed (into ``p``, ``c``) from the EOS (``eos`` = (id, params); P held
+    at the tension cut-off ``p_cut``) of the particles' ``fields`` = (v, m, rho, e, s), and each
     particle's record for the pair loop (``interactions``: v, rho, P/rho^2, c, m/rho, 1/rho and,
-    with ``strength``, s/rho^2)."""
+    for a bird with strength, whose records are REC_WIDTH wide, s/rho^2). (Arrays a prange loop
+    writes are passed on their own, not in a tuple: docs/architecture.md, "Numba kernels".)"""
+    v, m, rho, e, s = fields
+    eos_id, eos_params = eos
+    strength = rec.shape[1] == REC_WIDTH
     for i in prange(v.shape[0]):
         P, ci = pressure_sound(eos_id, eos_params, rho[i], e[i])
         if P < p_cut:
@@ -193,8 +198,8 @@ class SPHSolver:
             perm = self._rebuild()
         else:
             perm = self._identity
-        pack(st.v, st.m, st.rho, st.e, st.s, self.eos_id, self.eos_params, self.num.tension_cutoff,
-             self._strong, self._rec, st.p, st.c)
+        pack((st.v, st.m, st.rho, st.e, st.s), (self.eos_id, self.eos_params), self.num.tension_cutoff, self._rec,
+             st.p, st.c)
         t0 = time.perf_counter()
         self.pairs = interact(self._rec, st.x, (self._lists, self._count, self._inner), self._pair_params,
                               self.num.delta * self.h * self.c0 if self.num.delta > 0 else None,
@@ -218,7 +223,7 @@ class SPHSolver:
         if self._boxes is None or 2.0 * s >= REACH * self.rc - 2.0 * self.h:
             return True
         boxes_, mu, rad, bbox = self._boxes
-        return unlisted_pair_within(st.x, *boxes_, self.h, self.rc, self._cur, self._dev, mu, rad, bbox)
+        return unlisted_pair_within(st.x, boxes_, self.h, self.rc, self._cur, self._dev, mu, rad, bbox)
 
     def _rebuild(self):
         """Sort the particles by cell and build the half lists of reach 2h + skin."""
@@ -229,7 +234,7 @@ class SPHSolver:
                              f"at t = {st.t:.6g} s")
         st.permute(perm)
         while True:     # pairs built closer than 2h - skin stay within 2h until the next renewal
-            largest = half_lists(st.x, start, dense, cc, nx, ny, nz, *self.reach, self.rc, 2.0 * self.h - self.skin,
+            largest = half_lists(st.x, (start, dense, cc, nx, ny, nz), self.reach, (self.rc, 2.0 * self.h - self.skin),
                                  16 * numba.get_num_threads(), self._lists, self._count, self._inner)
             if largest <= self._lists.shape[1]:
                 break

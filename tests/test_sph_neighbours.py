@@ -71,7 +71,7 @@ def test_overflowing_half_lists_write_nothing_past_their_rows():
     cap = 4
     room = np.full((len(x), cap + 1), -7, np.int32)
     count, inner = np.zeros(len(x), np.int64), np.zeros(len(x), np.int64)
-    largest = half_lists(x, start, dense, cc, nx, ny, nz, 2, 2, rc, 0.6 * rc, 4, room[:, :cap], count, inner)
+    largest = half_lists(x, (start, dense, cc, nx, ny, nz), (2, 2), (rc, 0.6 * rc), 4, room[:, :cap], count, inner)
     assert largest == count.max() > cap
     assert np.all(room[:, cap] == -7)
 
@@ -85,9 +85,9 @@ def test_half_lists_of_exactly_their_capacity_are_complete():
     x = x[perm]
     count, inner = np.zeros(len(x), np.int64), np.zeros(len(x), np.int64)
     probe = np.zeros((len(x), 1), np.int32)
-    cap = half_lists(x, start, dense, cc, nx, ny, nz, 2, 2, rc, 0.6 * rc, 4, probe, count, inner)
+    cap = half_lists(x, (start, dense, cc, nx, ny, nz), (2, 2), (rc, 0.6 * rc), 4, probe, count, inner)
     lists = np.zeros((len(x), cap), np.int32)
-    assert half_lists(x, start, dense, cc, nx, ny, nz, 2, 2, rc, 0.6 * rc, 4, lists, count, inner) == cap
+    assert half_lists(x, (start, dense, cc, nx, ny, nz), (2, 2), (rc, 0.6 * rc), 4, lists, count, inner) == cap
     listed = {(i, int(j)) for i in range(len(x)) for j in lists[i, :count[i]]}
     assert listed == {tuple(p) for p in cKDTree(x).query_pairs(rc * (1 - 1e-12))}
 
