@@ -26,11 +26,11 @@ def test_zhou_plate_states_its_rate_and_heat_and_they_can_be_changed():
 
 
 def test_polycarbonate_regularisation_from_the_case_file():
-    """The case's failure_size 25 mm and localisation_strain 0.011 on a 12.5 mm mesh: every point
-    gets 0.011 + (0.025 - 0.011) x 25 / 12.5 = 0.039; with localisation_strain 0 it doubles."""
+    """The case's failure_size 25 mm and localisation_strain 0.010 on a 12.5 mm mesh: every point
+    gets 0.010 + (0.025 - 0.010) x 25 / 12.5 = 0.040; with localisation_strain 0 it doubles."""
     from structure.polycarbonate import FAILURE_STRAIN
     fine = ["target.mesh_params.size=0.0125"]
-    for sets, expected in ((fine, 0.039), (fine + ["target.materials.plate.localisation_strain=0"], 0.05)):
+    for sets, expected in ((fine, 0.040), (fine + ["target.materials.plate.localisation_strain=0"], 0.05)):
         h = plate_material("cwiklak2024_pc_plate_50ms", sets).hist[:, FAILURE_STRAIN]
         assert np.allclose(h, expected, rtol=0.02)
 
