@@ -6,10 +6,15 @@ that time the previous implementation side by side with the new one in the same 
 ``structure_<rev>``: its relative imports resolve inside the old copy, its absolute imports
 (``meshes``, ``numpy``) to the current environment. Numba caches the old kernels beside them,
 so only the first run compiles them.
+
+``structure/`` was one flat folder of modules until it was grouped into subpackages (issue 16);
+``submodule(package, "large_deformation")`` finds a module of either layout by its flat name
+(``STRUCTURE_MOVED``), so a benchmark can load a revision from before or after the move.
 """
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import io
 import os
 import subprocess
@@ -19,10 +24,38 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# structure/'s flat module names -> their paths in the subpackages (issue 16)
+STRUCTURE_MOVED = {
+    "material_point": "materials.material_point", "linear_elastic": "materials.linear_elastic",
+    "johnson_cook": "materials.johnson_cook", "polycarbonate": "materials.polycarbonate",
+    "prony": "materials.prony", "mooney_rivlin": "materials.mooney_rivlin",
+    "assembly": "discretisation.assembly", "element_loop": "discretisation.element_loop",
+    "large_deformation": "discretisation.large_deformation",
+    "explicit": "stepping.explicit", "kernels": "stepping.kernels",
+    "stable_step": "stepping.stable_step", "mass_scaling": "stepping.mass_scaling",
+    "accounting": "stepping.accounting", "boundary": "boundary.conditions",
+    "clamp": "boundary.clamp", "erosion": "failure.erosion",
+    "through_thickness": "failure.through_thickness",
+    "regularisation": "failure.regularisation", "readout": "analysis.readout",
+    "modal": "analysis.modal", "model_update": "analysis.model_update",
+    "mode_output": "analysis.mode_output", "springback": "analysis.springback",
+}
+
+
+def submodule(package, name: str):
+    """Module ``name`` of the imported ``package`` (a module or its name): ``package.name`` if
+    the revision has it as a flat module, else its path after the move (``STRUCTURE_MOVED``)."""
+    base = package if isinstance(package, str) else package.__name__
+    flat = f"{base}.{name}"
+    if name not in STRUCTURE_MOVED or importlib.util.find_spec(flat) is not None:
+        return importlib.import_module(flat)
+    return importlib.import_module(f"{base}.{STRUCTURE_MOVED[name]}")
+
 
 def load(rev: str, package: str = "structure", *modules: str):
     """The package ``package`` as of git revision ``rev`` (a commit-ish), imported as
-    ``<package>_<short rev>``, with its submodules ``modules`` imported too."""
+    ``<package>_<short rev>``, with its submodules ``modules`` (flat names, ``submodule``)
+    imported too."""
     full = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], check=True,
                           capture_output=True, text=True).stdout.strip()
     name = f"{package}_{full}"
@@ -41,5 +74,5 @@ def load(rev: str, package: str = "structure", *modules: str):
     if str(base) not in sys.path:
         sys.path.insert(0, str(base))
     for m in modules:
-        importlib.import_module(f"{name}.{m}")
+        submodule(name, m)
     return importlib.import_module(name)

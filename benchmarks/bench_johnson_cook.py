@@ -24,7 +24,7 @@ import time
 import numba
 import numpy as np
 
-from structure.johnson_cook import JohnsonCook, update_batch
+from structure.materials.johnson_cook import JohnsonCook, update_batch
 
 GOAL = 2.0e6
 BASELINE_REV = "ec4455f"
@@ -109,8 +109,8 @@ def main():
     kernels = {"new": update_batch}
     if a.baseline:
         import baseline
-        kernels[f"old {a.baseline}"] = baseline.load(a.baseline, "structure",
-                                                     "johnson_cook").johnson_cook.update_batch
+        old = baseline.load(a.baseline, "structure", "johnson_cook")
+        kernels[f"old {a.baseline}"] = baseline.submodule(old, "johnson_cook").update_batch
     for plastic in (False, True):
         r = run(n, a.steps, plastic, kernels)
         for k, v in r.items():

@@ -19,7 +19,6 @@ Run:  python benchmarks/bench_large_deformation.py [--threads 1,2] [--baseline] 
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import resource
 import subprocess
@@ -28,9 +27,9 @@ import time
 import numba
 import numpy as np
 
-from structure import element_loop
-from structure.explicit import Structure
-from structure.large_deformation import LargeDeformation
+import baseline
+from structure import LargeDeformation, Structure
+from structure.discretisation import element_loop
 
 BASELINE_REV = "ec4455f"          # the unfused loop: F pass, update_batch, P pass, serial scatter
 GOAL = 10e6
@@ -41,8 +40,9 @@ PRESETS = {"johnson_cook": ("johnson_cook", "JohnsonCook", "aluminium_2024_t3"),
 
 
 def material(package: str, name: str):
+    """The preset ``name`` of ``package`` (``structure`` or an old revision's copy)."""
     mod, cls, preset = PRESETS[name]
-    return getattr(getattr(importlib.import_module(f"{package}.{mod}"), cls), preset)()
+    return getattr(getattr(baseline.submodule(package, mod), cls), preset)()
 
 
 def rss_mb() -> float:
@@ -73,9 +73,8 @@ def main():
     impls = {"new": LargeDeformation(s, "plate", mat)}
     rss = {"new": rss_mb()}
     if a.baseline:
-        import baseline
         old = baseline.load(a.baseline, "structure", "large_deformation")
-        impls[f"old {a.baseline}"] = old.large_deformation.LargeDeformation(
+        impls[f"old {a.baseline}"] = baseline.submodule(old, "large_deformation").LargeDeformation(
             s, "plate", material(old.__name__, a.material))
         rss[f"old {a.baseline}"] = rss_mb()
     c = impls["new"]

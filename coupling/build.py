@@ -29,11 +29,9 @@ def build_target(cfg: CaseConfig) -> Target:
     if t.kind == "rigid_wall":
         return RigidWall(t.size, t.segment, t.sensor_radius)
     import meshes
-    from structure import large_deformation
-    from structure.boundary import Fixed, Rayleigh, Spring
-    from structure.erosion import Erosion
-    from structure.polycarbonate import PlasticKinematic
-    from structure.targets import JOINT_STIFFNESS_RIGID, default_materials, default_ties
+    import structure
+    from structure import (JOINT_STIFFNESS_RIGID, Erosion, Fixed, PlasticKinematic, Rayleigh, Spring,
+                           default_materials, default_ties)
 
     from .materials import material
 
@@ -58,9 +56,9 @@ def build_target(cfg: CaseConfig) -> Target:
     if t.bolts and not bolts:
         raise ValueError(f"target.bolts: mesh '{t.mesh}' has no bolt_<i> groups, expected a mesh with bolt patches")
     springs = [Spring(g, t.bolts["k_normal"], t.bolts["k_shear"]) for g in bolts]
-    s, nonlinear = large_deformation.build(mesh, mats, fixed=fixed, springs=springs,
-                                           ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
-                                           damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta))
+    s, nonlinear = structure.build(mesh, mats, fixed=fixed, springs=springs,
+                                   ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
+                                   damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta))
     if clamp is not None:
         s.add_contributor(clamp(s))
     if t.mass_scaling > 0:

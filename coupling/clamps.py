@@ -7,7 +7,7 @@ the groups ``clamped`` (the border faces under the frames), ``clamped_front``,
   pinned (the bolts as rigid pins with no clearance): the compliant bound;
 - ``friction``: the border held out of plane by the frames, its in-plane slip resisted by
   Coulomb friction under the bolts' clamping pressure, the bolt shanks bearing on the hole walls
-  once the radial clearance has closed (``structure.clamp.BoltedClamp``), with
+  once the radial clearance has closed (``structure.BoltedClamp``), with
   ``friction_coefficient``, ``bolt_torque`` [N m], ``bolt_diameter`` [m], ``nut_factor``,
   ``hole_clearance`` [m] and ``bolt_modulus`` [Pa] in the same table (checked for every
   kind, used by this one).
@@ -29,8 +29,7 @@ def clamp_supports(spec: dict, mesh):
     """(extra ``Fixed`` supports, a function structure -> contributor or None) for
     ``target.clamp`` = ``spec`` on ``mesh``; one-line errors for a bad kind, missing groups or
     bad parameters, before anything is built."""
-    from structure.boundary import Fixed
-    from structure.clamp import BoltedClamp, ClampSpec
+    from structure import BoltedClamp, ClampSpec, Fixed
     if not spec:
         return [], None
     kind = spec.get("kind")

@@ -44,7 +44,7 @@ def contact_faces(quads, element):
 
 
 class StructureTarget:
-    """``structure``: a ``structure.explicit.Structure``; ``face``: its impact surface group;
+    """``structure``: a ``structure.Structure``; ``face``: its impact surface group;
     ``gauges``, ``probes``: {column: (point or gauge name, direction)}; ``reactions``:
     {column: (group, direction)}; ``gauge_forces``: {column: (gauge column, factor [N])}, a force
     read from a strain gauge as factor * strain."""
@@ -87,7 +87,7 @@ class StructureTarget:
         masses = s.node_mass[self.global_nodes]
         self.contact_mass = float(masses[masses > 0].min())  # lightest face node [kg]
         self._gauges = {k: s.strain_operator(p, d) for k, (p, d) in (gauges or {}).items()}
-        self._probes = {k: (s.disc.interpolation(s._point(p))[:2], np.asarray(d, float) / np.linalg.norm(d))
+        self._probes = {k: (s.interpolation_at(p)[:2], np.asarray(d, float) / np.linalg.norm(d))
                         for k, (p, d) in (probes or {}).items()}
         self._reactions = {k: (self._groups(g), np.asarray(d, float) / np.linalg.norm(d))
                            for k, (g, d) in (reactions or {}).items()}
@@ -176,14 +176,14 @@ class StructureTarget:
         return X[inside], s.u[nodes[inside]] @ (d / np.linalg.norm(d))
 
     def relax(self, relax_beta=1000.0):
-        """The relaxation phase after the impact (``structure.springback``, kinetic damping) when
+        """The relaxation phase after the impact (``structure.analysis.springback``, kinetic damping) when
         the target has a springback face: (summary figures, residual deflection lines), else
         ({}, None). A mass-scaled plate relaxes from rest with its through-thickness mass scaled
         by ``relax_beta`` (the static state it converges to does not depend on the mass, the
         step it allows does); the kinetic energy it had is booked as removed by the damping."""
         if self._springback is None:
             return {}, None
-        from structure.springback import springback
+        from structure import springback
         s = self.structure
         if s.mass_scaling is not None and relax_beta > s.mass_scaling.beta:
             ke = s.kinetic_energy()

@@ -1,7 +1,7 @@
 """Structural materials named in case files.
 
 A region's material is either a library name of a linear-elastic material
-(``structure.linear_elastic.MATERIALS``: "steel", "al2024_t3", "glass" ...) or a table naming a
+(``structure.MATERIALS``: "steel", "al2024_t3", "glass" ...) or a table naming a
 nonlinear model and one of its presets, with keyword overrides, e.g.
 
     [target.materials.plate]
@@ -10,14 +10,11 @@ nonlinear model and one of its presets, with keyword overrides, e.g.
 
 Models: johnson_cook ([Zhou2019] 2024-T3), prony ([Zhou2019] TPU, G0 assumed), mooney_rivlin
 ([Zhou2019] gaskets), plastic_kinematic ([Cwiklak2024] polycarbonate). Nonlinear regions run the
-large-deformation contributor of ``structure.large_deformation``.
+large-deformation contributor of ``structure.discretisation.large_deformation``.
 """
 from __future__ import annotations
 
-from structure.johnson_cook import JohnsonCook
-from structure.mooney_rivlin import MooneyRivlin
-from structure.polycarbonate import PlasticKinematic
-from structure.prony import Prony
+from structure import JohnsonCook, MooneyRivlin, PlasticKinematic, Prony
 
 MODELS = {"johnson_cook": JohnsonCook, "prony": Prony, "mooney_rivlin": MooneyRivlin,
           "plastic_kinematic": PlasticKinematic}

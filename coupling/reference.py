@@ -18,7 +18,7 @@ The studies (cite them as [Name]):
 - [Delsart2017] Delsart, Boyer, Vagnot, Assessment of a substitute bird model for the prediction
   of bird-strike of helicopter structures, ICMMD 2017.
 
-The measured longitudinal frequencies of the [Pernas2020] tube are ``structure.modal.PERNAS2020_MEASURED_HZ``.
+The measured longitudinal frequencies of the [Pernas2020] tube are ``structure.PERNAS2020_MEASURED_HZ``.
 """
 from __future__ import annotations
 

@@ -72,7 +72,7 @@ def mesh_command(args) -> int:
 
 
 def _rows_for(modes, structure, measured):
-    from structure.modal import longitudinal_table
+    from structure import longitudinal_table
     if measured is not None:
         return longitudinal_table(modes, measured)
     return [{"n": m["index"], "frequency_hz": round(m["frequency_hz"], 2), "kind": m["kind"],
@@ -85,8 +85,7 @@ def modal_rows(target="tube", params=None, materials=None, fixed=(), element=Non
     for the [Pernas2020] tube the longitudinal modes against the measured ones. Returns
     (structure, modes, shapes, rows, measured or None)."""
     import meshes
-    from structure.modal import PERNAS2020_MEASURED_HZ, format_table, modal_analysis
-    from structure.targets import default_structure
+    from structure import PERNAS2020_MEASURED_HZ, default_structure, format_table, modal_analysis
     t0 = time.perf_counter()
     if n_modes < 7:
         raise ValueError(f"--modes = {n_modes}: expected at least 7 (six rigid-body modes)")
@@ -109,10 +108,10 @@ def modal_rows(target="tube", params=None, materials=None, fixed=(), element=Non
 
 
 def updated_tube(s, n_modes, measured, say=print) -> dict:
-    """Model updating of the tube on its measured modes (``structure.model_update``): the fitted
+    """Model updating of the tube on its measured modes (``structure.TubeUpdater``): the fitted
     parameters, the updated modes against the measured ones and the joint-stiffness profile."""
-    from structure.model_update import PARAMS, TubeUpdater
-    from structure.modal import format_table
+    from structure import TubeUpdater, format_table
+    PARAMS = TubeUpdater.PARAMS
     u = TubeUpdater(s, n_modes=n_modes)
     say("model updating (least squares on the six measured longitudinal modes):")
     fit = u.fit(log=say)
@@ -154,7 +153,7 @@ def modal_command(args) -> int:
 
 
 def _write_shapes(args, s, modes, shapes, measured, say):
-    from structure.mode_output import write_png, write_vtu
+    from structure.analysis.mode_output import write_png, write_vtu   # meshio, PyVista: not in `import structure`
     pick = [i for i, m in enumerate(modes) if m["kind"] != "rigid-body"]
     if measured is not None:
         pick = [i for i, m in enumerate(modes) if m["kind"] == "longitudinal"][:6]

@@ -177,9 +177,8 @@ def modal_frequencies(mesh_params: dict) -> dict:
     """Nominal and updated longitudinal frequencies [Hz] of the free-free tube; the update is
     fitted on the first FITTED_MODES measured modes only."""
     import meshes
-    from structure.modal import PERNAS2020_MEASURED_HZ, longitudinal_table, modal_analysis
-    from structure.model_update import TubeUpdater
-    from structure.targets import default_structure
+    from structure import (PERNAS2020_MEASURED_HZ, TubeUpdater, default_structure,
+                           longitudinal_table, modal_analysis)
     s = default_structure(meshes.load("tube", **mesh_params))
     modes, _ = modal_analysis(s, 80)
     nominal = [r["frequency_hz"] for r in longitudinal_table(modes, PERNAS2020_MEASURED_HZ)]

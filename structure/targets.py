@@ -12,9 +12,9 @@ fits it). A user's ``.msh`` carries no such statement: its materials come from t
 """
 from __future__ import annotations
 
-from .boundary import Fixed, Tie
-from .explicit import Structure
-from .linear_elastic import MATERIALS, get_material
+from .boundary.conditions import Fixed, Tie
+from .materials.linear_elastic import MATERIALS, get_material
+from .model import Structure
 
 JOINT_STIFFNESS_RIGID = 70.6e9 / 1e-3     # Pa/m
 

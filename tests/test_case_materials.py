@@ -6,7 +6,7 @@ import pytest
 
 from coupling.build import build_target
 from coupling.config import load_case
-from structure.large_deformation import LargeDeformation
+from structure.discretisation.large_deformation import LargeDeformation
 
 COARSE = ["target.mesh_params.size=0.05"]
 
@@ -28,7 +28,7 @@ def test_zhou_plate_states_its_rate_and_heat_and_they_can_be_changed():
 def test_polycarbonate_regularisation_from_the_case_file():
     """The case's failure_size 25 mm and localisation_strain 0.010 on a 12.5 mm mesh: every point
     gets 0.010 + (0.025 - 0.010) x 25 / 12.5 = 0.040; with localisation_strain 0 it doubles."""
-    from structure.polycarbonate import FAILURE_STRAIN
+    from structure.materials.polycarbonate import FAILURE_STRAIN
     fine = ["target.mesh_params.size=0.0125"]
     for sets, expected in ((fine, 0.040), (fine + ["target.materials.plate.localisation_strain=0"], 0.05)):
         h = plate_material("cwiklak2024_pc_plate_50ms", sets).hist[:, FAILURE_STRAIN]

@@ -12,7 +12,7 @@ from coupling.face_triangles import triangulate
 from coupling.fe_target import StructureTarget
 from coupling.run import run_case
 from structure import Structure
-from structure.linear_elastic import ElasticMaterial
+from structure.materials.linear_elastic import ElasticMaterial
 
 D0 = 1e-3
 L = 0.02                                                  # element edge [m]

@@ -3,8 +3,8 @@ adiabatic option, bad input. Names carry 'johnson' for `pytest -k "johnson or pr
 import numpy as np
 import pytest
 
-from structure import johnson_cook as jc
-from structure.material_point import drive, drive_diagonal, von_mises
+from structure.materials import johnson_cook as jc
+from structure.materials.material_point import drive, drive_diagonal, von_mises
 
 AL = jc.JohnsonCook.aluminium_2024_t3()
 

@@ -12,8 +12,8 @@ identity sigma_11 = f(lambda_bar) / J is checked to solver precision.
 import numpy as np
 import pytest
 
-from structure import mooney_rivlin as mr
-from structure.material_point import drive, drive_diagonal
+from structure.materials import mooney_rivlin as mr
+from structure.materials.material_point import drive, drive_diagonal
 
 GASKET = mr.MooneyRivlin.gasket_zhou2019()
 C10, C01 = GASKET.C10, GASKET.C01

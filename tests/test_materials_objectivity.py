@@ -4,8 +4,8 @@ modulus = kernel stiffness, and the Hughes-Winget / polar helpers. Test ids carr
 import numpy as np
 import pytest
 
-from structure import johnson_cook as jc, mooney_rivlin as mr, polycarbonate as pc, prony as pr
-from structure.material_point import (MaterialModel, drive, from_voigt, kinematics,
+from structure.materials import johnson_cook as jc, mooney_rivlin as mr, polycarbonate as pc, prony as pr
+from structure.materials.material_point import (MaterialModel, drive, from_voigt, kinematics,
                                       polar_decomposition, pressure, von_mises)
 
 MODELS = {

@@ -7,8 +7,8 @@ These names carry 'polycarbonate', not johnson/prony/mooney: run them with
 import numpy as np
 import pytest
 
-from structure import polycarbonate as pc
-from structure.material_point import drive, drive_diagonal
+from structure.materials import polycarbonate as pc
+from structure.materials.material_point import drive, drive_diagonal
 
 PC = pc.PlasticKinematic.polycarbonate_cwiklak2024()
 

@@ -3,8 +3,8 @@ loss moduli and the energy lost per cycle, bad input. Names carry 'prony'."""
 import numpy as np
 import pytest
 
-from structure import prony as pr
-from structure.material_point import drive
+from structure.materials import prony as pr
+from structure.materials.material_point import drive
 
 TPU = pr.Prony.tpu_krystalflex_pe499(G0=1.0e9)
 G = np.array(TPU.g)

@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 import meshes
 from coupling import structure_cli
-from structure.linear_elastic import MATERIALS
+from structure.materials.linear_elastic import MATERIALS
 
 COARSE = ["--set", "n_circ=8", "--set", "axial_size=0.2", "--set", "plate_radial=2",
           "--modes", "80"]

@@ -8,11 +8,11 @@ from helpers import FIXED, box_mesh, quarter_disc
 
 import meshes
 from structure import Rayleigh, Structure
-from structure.erosion import Erosion
-from structure.johnson_cook import JohnsonCook
-from structure.large_deformation import build
-from structure.polycarbonate import PlasticKinematic
-from structure.springback import face_load, relax
+from structure.failure.erosion import Erosion
+from structure.materials.johnson_cook import JohnsonCook
+from structure import build
+from structure.materials.polycarbonate import PlasticKinematic
+from structure.analysis.springback import face_load, relax
 
 JC = JohnsonCook.aluminium_2024_t3()
 

@@ -5,13 +5,13 @@ and the killing of elements, in forces, stress, history and internal work."""
 import numpy as np
 import pytest
 
-from structure.element_loop import reference_gradients
-from structure.explicit import Structure
-from structure.johnson_cook import JohnsonCook
-from structure.large_deformation import LargeDeformation
-from structure.mooney_rivlin import MooneyRivlin
-from structure.polycarbonate import PlasticKinematic
-from structure.prony import Prony
+from structure.discretisation.element_loop import reference_gradients
+from structure import Structure
+from structure.materials.johnson_cook import JohnsonCook
+from structure.discretisation.large_deformation import LargeDeformation
+from structure.materials.mooney_rivlin import MooneyRivlin
+from structure.materials.polycarbonate import PlasticKinematic
+from structure.materials.prony import Prony
 
 from helpers import box_mesh
 
@@ -89,7 +89,8 @@ def test_fused_kernel_is_recompiled_when_a_material_module_changes():
     must hold each material module's (mtime, size), or an edited material would stay cached."""
     import os
 
-    from structure import element_loop, johnson_cook, mooney_rivlin, polycarbonate, prony
+    from structure.discretisation import element_loop
+    from structure.materials import johnson_cook, mooney_rivlin, polycarbonate, prony
     stamp = element_loop.fused_forces._cache._cache_file._source_stamp
     for m in (johnson_cook, polycarbonate, prony, mooney_rivlin):
         st = os.stat(m.__file__)

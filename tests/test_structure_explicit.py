@@ -6,7 +6,7 @@ import scipy.sparse.linalg as sla
 
 import meshes
 from structure import Rayleigh, Spring, Structure
-from structure.linear_elastic import MATERIALS
+from structure.materials.linear_elastic import MATERIALS
 from structure.targets import default_structure
 
 

@@ -11,9 +11,9 @@ import scipy.sparse.linalg as sla
 
 import meshes
 from structure import Fixed, Structure
-from structure.johnson_cook import JohnsonCook
-from structure.large_deformation import build
-from structure.springback import face_load
+from structure.materials.johnson_cook import JohnsonCook
+from structure import build
+from structure.analysis.springback import face_load
 
 BETA = 24.0
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from structure.johnson_cook import JohnsonCook
-from structure.large_deformation import build
-from structure.mooney_rivlin import MooneyRivlin
-from structure.polycarbonate import PlasticKinematic
-from structure.prony import Prony
+from structure.materials.johnson_cook import JohnsonCook
+from structure import build
+from structure.materials.mooney_rivlin import MooneyRivlin
+from structure.materials.polycarbonate import PlasticKinematic
+from structure.materials.prony import Prony
 
 from helpers import box_mesh
 
@@ -117,8 +117,8 @@ def test_stable_dt_is_element_eigenvalue_bound(element):
     """The contributor's step is 2/omega_max of the region linearised at the reference state:
     for J-C it must equal the Structure's own estimate for the same region as linear elastic
     (the linear operator route, Lanczos), and scale with the smallest principal stretch."""
-    from structure.explicit import Structure
-    from structure.linear_elastic import ElasticMaterial
+    from structure import Structure
+    from structure.materials.linear_elastic import ElasticMaterial
     mat = MATERIALS["johnson_cook"]
     mesh = box_mesh(2, 1, 1, *L)
     s, cs = build(mesh, {"solid": mat}, element=element)
@@ -133,8 +133,8 @@ def test_stable_dt_is_element_eigenvalue_bound(element):
 
 def test_region_with_linear_stiffness_is_refused():
     """A region that already has a linear K in the Structure would be counted twice."""
-    from structure.explicit import Structure
-    from structure.large_deformation import LargeDeformation
+    from structure import Structure
+    from structure.discretisation.large_deformation import LargeDeformation
     s = Structure(box_mesh(1, 1, 1, *L), {"solid": "al2024_t3"})
     with pytest.raises(ValueError, match="linear stiffness"):
         LargeDeformation(s, "solid", MATERIALS["johnson_cook"])

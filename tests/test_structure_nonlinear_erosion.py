@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from helpers import box_mesh
 
-from structure.erosion import Erosion
-from structure.large_deformation import build
-from structure.polycarbonate import PlasticKinematic
+from structure.failure.erosion import Erosion
+from structure import build
+from structure.materials.polycarbonate import PlasticKinematic
 
 PC = PlasticKinematic.polycarbonate_cwiklak2024()
 

@@ -12,11 +12,11 @@ import pytest
 import scipy.sparse.linalg as spl
 from scipy.integrate import solve_bvp
 
-from structure.explicit import Structure
-from structure.johnson_cook import JohnsonCook
-from structure.large_deformation import build
-from structure.linear_elastic import ElasticMaterial
-from structure.springback import face_load, relax, residual_deflection_lines, springback
+from structure import Structure
+from structure.materials.johnson_cook import JohnsonCook
+from structure import build
+from structure.materials.linear_elastic import ElasticMaterial
+from structure.analysis.springback import face_load, relax, residual_deflection_lines, springback
 
 from helpers import FIXED, quarter_disc
 

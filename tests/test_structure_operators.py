@@ -8,8 +8,8 @@ import scipy.sparse.linalg as sla
 
 import meshes
 from structure import ElasticMaterial, Fixed, Structure, eigenmodes, modal_analysis
-from structure.assembly import Discretization
-from structure.linear_elastic import MATERIALS
+from structure.discretisation.assembly import Discretization
+from structure.materials.linear_elastic import MATERIALS
 from structure.targets import default_structure
 
 
@@ -81,7 +81,7 @@ def test_cantilever_tip_displacement_beam_theory():
     P = 10.0
     f = np.zeros((s.n_nodes, 3))
     # consistent load of a uniform traction on the 9-node tip face(s) (sub-quad areas)
-    from structure.boundary import tributary_area
+    from structure.boundary.conditions import tributary_area
     w = tributary_area(s.X, s.surface("tip"), s.n_nodes)[tip]
     f[tip, 2] = P * w / w.sum()
     free = np.where(s.free > 0)[0]

@@ -1,4 +1,4 @@
-"""The explicit elastic structure: operators assembled once, stepped with plain arrays.
+"""The explicit step of the structure: the state and how it advances.
 
     M a + C v + f_int(u) = f_ext,   C = alpha M + beta K,   f_int = K u + sum_c f_c(u, v)
 
@@ -12,18 +12,15 @@ Two ways to advance: ``step(dt, f)`` holds f over the step (impulse f dt); the t
 ``predict(dt)`` (half kick with the last step's forces, drift) + ``correct(dt, f_new)`` (internal
 force at the new displacement, half kick with f_new) gives the impulse dt (f_n + f_{n+1}) / 2, the
 one a leapfrog SPH bird receives for the same contact forces. For constant f both are the same.
+Rayleigh beta acts on the linear K only (not on contributors); alpha acts on all the mass.
+With selective mass scaling on (``mass_scaling.py``) the kernels take the acceleration
+M_s^-1 (f_ext - f_int) this module solves for.
 
-Surface and volume groups and the read-outs (displacement, velocity and strain at a point or
-gauge, support reactions): ``readout.py``.
-
-Energy account and mass changes (``remove_mass``, ``freeze_nodes``, ``add_energy_loss``,
-``energies()``): ``accounting.py``; from rest, kinetic_J + internal_J + dissipated_J =
-external_work_J. Rayleigh beta acts on the linear K only (not on contributors); alpha acts on all
-the mass.
-
-Thin solid plates: ``scale_mass(beta)`` turns on selective mass scaling (``mass_scaling.py``):
-the mass of the through-thickness relative motion grows by (1 + beta), the translation keeps its
-lumped mass, so the step the thickness limits grows by up to sqrt(1 + beta).
+``ExplicitStepping`` is a mixin of ``structure.Structure`` (whose ``model.py`` assembles the
+operators and boundary conditions once); it uses the host's ``K``, ``mass``, ``minv``, ``free``,
+``node_mass``, ``damping``, ``safety``, ``contributors``, ``mass_scaling``, ``n_nodes``, ``X``,
+``_after_step`` and the energy account's ``work``, ``_fK``, ``_fK_prev``, ``_wK``, ``_wK0``,
+``_stored_K``, ``kinetic_energy`` and ``_reset_account`` (``accounting.py``).
 
 Units: SI. Node arrays are (n_nodes, 3); ``x = X + u``.
 """
@@ -33,14 +30,8 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-import scipy.sparse as sp
 
 from . import kernels
-from .accounting import MassEnergyAccount
-from .assembly import Discretization
-from .boundary import Rayleigh, spring_matrix, tie_matrix, tributary_area
-from .linear_elastic import ElasticMaterial, get_material
-from .readout import GroupsAndReadouts
 from .stable_step import critical_step
 
 try:    # scipy's own CSR kernel (what K @ x runs), writing into a preallocated vector
@@ -49,7 +40,6 @@ except ImportError:     # pragma: no cover - private scipy module moved: numba f
     _csr_matvec = None
 
 _NO_ACC = np.empty(0)    # "no precomputed acceleration" for the step kernels
-
 
 class ForceContributor(Protocol):
     """An internal-force term (e.g. a nonlinear region, issue 4).
@@ -87,81 +77,8 @@ class StructureState:
         return cls(*(np.zeros(3 * n_nodes) for _ in range(5)))
 
 
-class Structure(MassEnergyAccount, GroupsAndReadouts):
-    """Explicit structural model of a TargetMesh.
-
-    materials: region name -> ElasticMaterial, library name, or another material model with
-    ``rho`` (such regions get mass only; their forces come from a contributor). fixed, ties,
-    springs: boundary conditions (``boundary.py``); no boundary condition at all is a free-free
-    structure. element: 'hex1' or 'hex2' (default: the mesh's suggestion)."""
-
-    def __init__(self, mesh, materials: dict, fixed=(), ties=(), springs=(),
-                 damping: Rayleigh | None = None, element: str | None = None,
-                 safety: float = 0.9):
-        self.mesh = mesh
-        self.element = element or mesh.info.get("element", "hex1")
-        if not 0 < safety <= 1:
-            raise ValueError(f"structure.safety = {safety}: expected 0 < safety <= 1")
-        self.safety = safety
-        self.damping = damping or Rayleigh()
-        for r in materials:
-            mesh.region(r)                               # raises for a missing group
-        missing = [r for r in mesh.regions if r not in materials]
-        if missing:
-            raise ValueError(f"materials: no material for region(s) {missing}, expected one "
-                             f"for each of {list(mesh.regions)}")
-        self.materials = {r: get_material(m) for r, m in materials.items()}
-        self.disc = d = Discretization(mesh, self.element)
-        self.n_nodes = n = d.n_nodes
-        self.X = d.X
-        # operators
-        self.K_regions, self.mass_regions = {}, {}
-        mass = np.zeros(n)
-        K = sp.csr_matrix((3 * n, 3 * n))
-        for r, mat in self.materials.items():
-            el = mesh.regions[r]
-            self.mass_regions[r] = mr = d.lumped_mass(el, mat.rho)
-            mass += mr
-            if isinstance(mat, ElasticMaterial):
-                self.K_regions[r] = Kr = d.stiffness(el, mat)
-                K = K + Kr
-        if not (mass > 0).all():
-            i = int(np.argmin(mass))
-            raise ValueError(f"lumped mass: node {i} has mass {mass[i]:.3g} kg, expected all "
-                             "nodal masses positive (node outside every element?)")
-        self.node_mass = mass
-        self._node_mass0 = mass.copy()
-        self.ties, self.springs = list(ties), list(springs)
-        self.K_ties, self.K_springs, self._readers = {}, {}, {}
-        h = np.cbrt(np.abs(mesh.hex_volumes()).mean())
-        for t in self.ties:
-            slave = self.surface_nodes(t.slave)
-            area = tributary_area(self.X, self.surface(t.slave), n)
-            Kt, G, D = tie_matrix(self.X, slave, area, self.surface(t.master), t, max_gap=h)
-            self.K_ties[f"{t.slave}->{t.master}"] = Kt
-            self._readers[f"{t.slave}->{t.master}"] = (G, D)
-            K = K + Kt
-        for s in self.springs:
-            Ks, G, D = spring_matrix(self.X, self.surface_nodes(s.group), s)
-            self.K_springs[s.group] = Ks
-            self._readers[s.group] = (G, D)
-            K = K + Ks
-        self.K = K.tocsr()
-        self.K.sort_indices()
-        # fixed DOFs
-        free = np.ones(3 * n)
-        self.fixed = list(fixed)
-        for f in self.fixed:
-            nodes = self.surface_nodes(f.group)
-            for c in f.components:
-                free[3 * nodes + "xyz".index(c)] = 0.0
-        self.free = free
-        self.mass = np.repeat(mass, 3)
-        self.minv = free / self.mass
-        self.contributors: list[ForceContributor] = []
-        self._after_step, self._losses = [], []
-        self.mass_scaling = None
-        self.reset()
+class ExplicitStepping:
+    """State, stable step and velocity-Verlet stepping of ``Structure`` (module docstring)."""
 
     # -- state ------------------------------------------------------------------------
     def reset(self):
@@ -201,31 +118,6 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
         if self.damping.beta != 0.0:             # a set state is no work: beta work unchanged
             self._wK0 += self._stored_K(self.state.u) - e_old
         self._update_internal_force(0.0)
-
-    def add_contributor(self, c: ForceContributor):
-        self.contributors.append(c)
-        self._dt_stable = None
-
-    def scale_mass(self, beta: float, axis=(0.0, 0.0, 1.0), tol: float | None = None,
-                   components: str = "xyz", radial: bool = False, region: str | None = None):
-        """Selective mass scaling of the through-thickness modes (``mass_scaling.py``) with
-        ratio ``beta`` over the node columns along ``axis`` (of the displacement ``components``,
-        ``radial`` columns through a tube wall, only the nodes of ``region`` if given; see
-        ``SelectiveMassScaling``). A component fixed at any node of
-        a column is then fixed at all of its nodes (a clamp holds the whole thickness).
-        Returns the ``SelectiveMassScaling``."""
-        from .mass_scaling import SelectiveMassScaling
-        self._no_pending("scale_mass")
-        nodes = None if region is None else self.surface_nodes(region)
-        sms = SelectiveMassScaling(self.X, beta, axis, tol, components, radial, nodes)
-        self.free = sms.clamp_columns(self.free)
-        self.state.u *= self.free
-        self.state.v *= self.free
-        live = self.mass > 0
-        self.minv = np.where(live, self.free / np.where(live, self.mass, 1.0), 0.0)
-        self.mass_scaling = sms if beta > 0 else None
-        self._dt_stable = None
-        return sms
 
     def add_after_step(self, hook) -> None:
         """Call ``hook()`` (no arguments) at the end of every ``step`` and ``correct``, e.g.
@@ -350,10 +242,3 @@ class Structure(MassEnergyAccount, GroupsAndReadouts):
         self._set_fext(f_ext)
         self._pending = None
         self._new_force_and_kick(dt, 0.5)
-
-    def summary(self) -> str:
-        lines = [f"structure '{self.mesh.name}': {self.element}, {self.n_nodes} nodes, "
-                 f"{3 * self.n_nodes} DOFs, mass {self.node_mass.sum():.4g} kg"]
-        for r, m in self.mass_regions.items():
-            lines.append(f"  {r}: {self.materials[r].name}, {m.sum():.4g} kg")
-        return "\n".join(lines)

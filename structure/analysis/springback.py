@@ -162,7 +162,7 @@ def face_load(structure, face: str, pressure: float, direction=(0.0, 0.0, -1.0))
     reference configuration, acting along ``direction`` (a dead load). Weights: Hex1 quads 1/4
     per corner; Hex2 sub-quads [corner, edge, centre, edge] = [1, 2, 4, 2] / 9 of the sub-quad
     area, the consistent (Simpson x Simpson) loads of the 9-node face on an affine face."""
-    from .boundary import quad_geometry
+    from ..boundary.conditions import quad_geometry
     q = structure.surface(face)
     area, _ = quad_geometry(structure.X, q)
     wts = np.full(4, 0.25) if structure.element == "hex1" else np.array([1, 2, 4, 2]) / 9.0

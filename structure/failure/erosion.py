@@ -45,9 +45,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshes.target import HEX_FACES
+
+from ..materials.polycarbonate import FAILED, FAILURE_STRAIN
 from . import regularisation
-from .assembly import HEX_FACES
-from .polycarbonate import FAILED, FAILURE_STRAIN
 from .through_thickness import stations
 
 FAILED_COLUMN = {"PlasticKinematic": FAILED}

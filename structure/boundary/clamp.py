@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .boundary import tributary_area
+from .conditions import tributary_area
 
 ELASTIC_SLIP = 0.005            # stick length / element length (Abaqus's default)
 

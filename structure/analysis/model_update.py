@@ -28,6 +28,8 @@ PARAMS = ("joint_stiffness_Pa_per_m", "tube_E_Pa", "plate_rho_kg_per_m3")
 
 
 class TubeUpdater:
+    PARAMS = PARAMS          # the names of the three updated parameters, in the fit's order
+
     def __init__(self, structure, measured=PERNAS2020_MEASURED_HZ, n_modes: int = 80,
                  regularization: float = 0.01):
         s = structure

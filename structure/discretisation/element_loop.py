@@ -38,7 +38,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from . import johnson_cook, mooney_rivlin, polycarbonate, prony
+from ..materials import johnson_cook, mooney_rivlin, polycarbonate, prony
 
 
 @njit(cache=True)

@@ -1,4 +1,4 @@
-"""Mass changes and the energy account of the explicit structure (``explicit.Structure``).
+"""Mass changes and the energy account of the explicit structure (``structure.Structure``).
 
 Energy account (``energies()``, J), from rest (energy balance check, Belytschko et al. 2014,
 ch. 6):
@@ -28,7 +28,7 @@ the mass-damping quadrature. A state set by ``set_state`` adds its energy withou
 Mass changes keep ``node_mass``, ``mass`` = repeat(node_mass, 3), ``minv`` = free / mass (0 where
 the mass is 0), ``free`` and ``v`` consistent and invalidate the cached stable step.
 
-``MassEnergyAccount`` is a mixin of ``Structure``; it uses the host's ``n_nodes``, ``node_mass``,
+``MassEnergyAccount`` is a mixin of ``structure.Structure``; it uses the host's ``n_nodes``, ``node_mass``,
 ``_node_mass0``, ``mass``, ``minv``, ``free``, ``state`` (u, v), ``v``, ``K``, ``damping``,
 ``contributors``, ``_losses`` and ``_dt_stable``. Units: SI.
 """

@@ -34,7 +34,8 @@ quadrature points (``current_stable_dt``: compressed elements are shorter). No a
 viscosity, no stiffness-proportional damping (``beta`` of Rayleigh acts on the linear K only).
 
 Use: give the region a mass-only material in ``Structure`` (the material model itself: it has
-``rho``), then ``structure.add_contributor(LargeDeformation(structure, region, material))``.
+``rho``), then ``structure.add_contributor(LargeDeformation(structure, region, material))``, or
+let ``structure.build`` do both for every nonlinear region.
 Units: SI.
 """
 from __future__ import annotations
@@ -45,8 +46,9 @@ import numpy as np
 from numba import njit, prange
 from scipy.sparse.linalg import eigsh
 
+from ..materials.johnson_cook import JohnsonCook
+from ..materials.linear_elastic import ElasticMaterial
 from . import element_loop
-from .linear_elastic import ElasticMaterial
 
 # hist column of each model's dissipated energy density (J/m^3 of reference volume)
 DISSIPATION_COLUMN = {"JohnsonCook": 1, "PlasticKinematic": 1, "Prony": 0}
@@ -167,7 +169,7 @@ class LargeDeformation:
         if has_linear_k:
             raise ValueError(f"large_deformation.region = '{region}': it already has a linear "
                              "stiffness in the Structure, expected a mass-only material there "
-                             "(the material model itself; see build())")
+                             "(the material model itself; see structure.build)")
         self.structure, self.region, self.material = structure, region, material
         self.name = name or region
         self.elements = np.asarray(structure.mesh.region(region))
@@ -302,34 +304,5 @@ class LargeDeformation:
 def hypoelastic(material: ElasticMaterial):
     """The elastic material as a large-deformation model: Hughes-Winget Jaumann hypoelasticity
     (the Johnson-Cook kernel with a yield stress that is never reached)."""
-    from .johnson_cook import JohnsonCook
     return JohnsonCook(E=material.E, nu=material.nu, rho=material.rho, A=1e300, B=0.0, n=1.0,
                        C=0.0)
-
-
-def build(mesh, materials: dict, nonlinear=None, **structure_kw):
-    """A ``Structure`` whose nonlinear regions get a ``LargeDeformation`` contributor.
-
-    materials: region -> ElasticMaterial / library name / material model. ``nonlinear``: the
-    regions to run large-deformation (default: those whose material is not an
-    ``ElasticMaterial``; an ElasticMaterial listed here runs as ``hypoelastic``). Those
-    regions are mass-only in the Structure (no linear K). Returns (structure, {region:
-    contributor}). With no linear stiffness left, ``Structure.stable_dt`` takes the
-    contributors' steps alone."""
-    from .explicit import Structure
-    from .linear_elastic import get_material
-    mats = {r: get_material(m) for r, m in materials.items()}
-    if nonlinear is None:
-        nonlinear = [r for r, m in mats.items() if not isinstance(m, ElasticMaterial)]
-    models = {}
-    for r in nonlinear:
-        if r not in mats:
-            raise ValueError(f"large_deformation.nonlinear: region '{r}' has no material, "
-                             f"expected one of {sorted(mats)}")
-        models[r] = hypoelastic(mats[r]) if isinstance(mats[r], ElasticMaterial) else mats[r]
-        mats[r] = models[r]
-    s = Structure(mesh, mats, **structure_kw)
-    contribs = {r: LargeDeformation(s, r, m) for r, m in models.items()}
-    for c in contribs.values():
-        s.add_contributor(c)
-    return s, contribs

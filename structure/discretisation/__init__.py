@@ -1,0 +1,13 @@
+"""The discretisation of a TargetMesh: scikit-fem bases, element checks, point location,
+surfaces, the linear operators, and the total-Lagrangian internal force of nonlinear regions.
+
+``assembly.Discretization`` (bases and the operators K, lumped M, quadrature data) with its
+parts ``mesh_checks`` (Jacobians at corners and quadrature points), ``location`` (a point's
+element, shape functions and gradients) and ``surfaces`` (the face table, outward quads, Hex2
+sub-quads, the groups of a Structure); ``large_deformation.LargeDeformation`` (the nonlinear
+force contributor) with its fused element loop ``element_loop``. Units: SI.
+"""
+from .assembly import Discretization
+from .large_deformation import LargeDeformation
+
+__all__ = ["Discretization", "LargeDeformation"]
