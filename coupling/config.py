@@ -85,7 +85,7 @@ class TargetConfig:
     [Delsart2017]); history column ``bolt_shear_elongation_max_m``, the largest in-plane
     displacement of a bolt patch. ``mass_scaling`` (dimensionless beta >= 0, 0: off):
     selective mass scaling of the through-thickness modes of thin plates along
-    ``mass_scaling_axis`` (``structure/mass_scaling.py``), ``mass_scaling_columns`` "flat" (a
+    ``mass_scaling_axis`` (``structure/stepping/mass_scaling.py``), ``mass_scaling_columns`` "flat" (a
     plate normal to the axis) or "radial" (a tube wall about it), over the nodes of
     ``mass_scaling_region`` (default: all). ``clamp`` {kind = "built_in" | "pinned_holes" |
     "friction", ...}: how a plate bolted between frames is held (``coupling/clamps.py``)."""

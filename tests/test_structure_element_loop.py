@@ -1,4 +1,4 @@
-"""The fused element loop (``structure.element_loop``) against the unfused path (stored
+"""The fused element loop (``structure.discretisation.element_loop``) against the unfused path (stored
 gradients dN/dX, the material's ``update_batch``, serial scatter): the two must agree to
 round-off for every material, on distorted Hex1 and Hex2 elements, through yielding, failure
 and the killing of elements, in forces, stress, history and internal work."""

@@ -1,4 +1,4 @@
-"""Selective mass scaling of thin plates (structure/mass_scaling.py): the closed-form inverse and
+"""Selective mass scaling of thin plates (structure/stepping/mass_scaling.py): the closed-form inverse and
 kinetic energy against the assembled M_s, momentum unchanged, the stable step against the
 generalised eigenproblem, the clamped plate's fundamental and a Johnson-Cook plate's pulse
 response against the unscaled plate."""

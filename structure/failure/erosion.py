@@ -87,7 +87,6 @@ class Erosion:
         self.eroded: list[int] = []          # local element indices, in erosion order
         self.times: list[float] = []
         self.version = 0                     # +1 at every erosion (contact-surface caches)
-        self._face_elems = None
         structure.add_energy_loss(lambda: self.internal_loss)
         if attach:
             structure.add_after_step(self.update)
@@ -168,25 +167,15 @@ class Erosion:
         """Faces of live elements uncovered by eroded neighbours, (n, 4), oriented out of
         the live element (Hex2: 4 sub-quads per face)."""
         s = self.structure
-        hexes = s.mesh.hexes
-        if self._face_elems is None:
-            fe = {}
-            for e, h in enumerate(hexes):
-                for f in HEX_FACES:
-                    fe.setdefault(tuple(sorted(h[f])), []).append(e)
-            self._face_elems = fe
+        hexes, table = s.mesh.hexes, s.disc.faces()
         dead = set(self.dead_global().tolist())
         quads, owners = [], []
         for e in dead:
             for f in HEX_FACES:
-                for b in self._face_elems[tuple(sorted(hexes[e][f]))]:
-                    if b in dead:
-                        continue
-                    key = sorted(hexes[e][f])
-                    for g in HEX_FACES:          # b's own face: outward for b
-                        if sorted(hexes[b][g]) == key:
-                            quads.append(hexes[b][g])
-                            owners.append(b)
+                for b, k in table[tuple(sorted(hexes[e][f]))]:
+                    if b not in dead:            # b's own face: outward for b
+                        quads.append(hexes[b][HEX_FACES[k]])
+                        owners.append(b)
         if not quads:
             return np.zeros((0, 4), dtype=np.int64)
         quads, owners = np.array(quads), np.array(owners)

@@ -31,7 +31,7 @@ Energy densities in hist (plastic work, dissipation, stored energy) are per unit
 volume: the element loop sums them with the reference quadrature weights.
 
 Numba caching: a kernel's on-disk cache is keyed on its own file only, so after editing a helper
-here delete ``structure/__pycache__/*.nb[ic]`` (a fresh clone is unaffected).
+here delete ``structure/materials/__pycache__/*.nb[ic]`` (a fresh clone is unaffected).
 """
 from __future__ import annotations
 
