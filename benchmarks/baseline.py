@@ -14,7 +14,6 @@ so only the first run compiles them.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import io
 import os
 import subprocess
@@ -45,11 +44,11 @@ STRUCTURE_MOVED = {
 def submodule(package, name: str):
     """Module ``name`` of the imported ``package`` (a module or its name): ``package.name`` if
     the revision has it as a flat module, else its path after the move (``STRUCTURE_MOVED``)."""
-    base = package if isinstance(package, str) else package.__name__
-    flat = f"{base}.{name}"
-    if name not in STRUCTURE_MOVED or importlib.util.find_spec(flat) is not None:
-        return importlib.import_module(flat)
-    return importlib.import_module(f"{base}.{STRUCTURE_MOVED[name]}")
+    pkg = importlib.import_module(package) if isinstance(package, str) else package
+    flat = any((Path(d) / f"{name}.py").exists() for d in pkg.__path__)   # in its own folder
+    if name not in STRUCTURE_MOVED or flat:
+        return importlib.import_module(f"{pkg.__name__}.{name}")
+    return importlib.import_module(f"{pkg.__name__}.{STRUCTURE_MOVED[name]}")
 
 
 def load(rev: str, package: str = "structure", *modules: str):
