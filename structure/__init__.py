@@ -23,8 +23,7 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")    # idle OpenMP workers sleep (as ``projectile``)
 
 from .analysis import (PERNAS2020_MEASURED_HZ, Classifier, TubeUpdater, eigenmodes,
-                       face_load, format_table, longitudinal_table, modal_analysis, relax,
-                       springback)
+                       face_load, format_table, longitudinal_table, modal_analysis, springback)
 from .boundary import BoltedClamp, ClampSpec, Fixed, Rayleigh, Spring, Tie
 from .discretisation import LargeDeformation
 from .failure import Erosion
@@ -39,5 +38,5 @@ __all__ = ["Structure", "build", "ForceContributor", "LargeDeformation",
            "Prony", "MooneyRivlin",
            "Fixed", "Tie", "Spring", "Rayleigh", "BoltedClamp", "ClampSpec", "Erosion",
            "eigenmodes", "modal_analysis", "Classifier", "longitudinal_table", "format_table",
-           "PERNAS2020_MEASURED_HZ", "TubeUpdater", "springback", "relax", "face_load",
+           "PERNAS2020_MEASURED_HZ", "TubeUpdater", "springback", "face_load",
            "default_structure", "default_materials", "default_ties", "JOINT_STIFFNESS_RIGID"]

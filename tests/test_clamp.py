@@ -8,9 +8,9 @@ import meshes
 from coupling.build import build_target
 from coupling.clamps import clamp_supports
 from coupling.config import load_case
+from structure import Structure
 from structure.boundary import Rayleigh
 from structure.boundary.clamp import ClampSpec
-from structure import Structure
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

@@ -7,12 +7,11 @@ import pytest
 from helpers import FIXED, box_mesh, quarter_disc
 
 import meshes
-from structure import Rayleigh, Structure
+from structure import Rayleigh, Structure, build
+from structure.analysis.springback import face_load, relax
 from structure.failure.erosion import Erosion
 from structure.materials.johnson_cook import JohnsonCook
-from structure import build
 from structure.materials.polycarbonate import PlasticKinematic
-from structure.analysis.springback import face_load, relax
 
 JC = JohnsonCook.aluminium_2024_t3()
 

@@ -5,10 +5,10 @@ and the killing of elements, in forces, stress, history and internal work."""
 import numpy as np
 import pytest
 
-from structure.discretisation.element_loop import reference_gradients
 from structure import Structure
-from structure.materials.johnson_cook import JohnsonCook
+from structure.discretisation.element_loop import reference_gradients
 from structure.discretisation.large_deformation import LargeDeformation
+from structure.materials.johnson_cook import JohnsonCook
 from structure.materials.mooney_rivlin import MooneyRivlin
 from structure.materials.polycarbonate import PlasticKinematic
 from structure.materials.prony import Prony

@@ -10,10 +10,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 import meshes
-from structure import Fixed, Structure
-from structure.materials.johnson_cook import JohnsonCook
-from structure import build
+from structure import Fixed, Structure, build
 from structure.analysis.springback import face_load
+from structure.materials.johnson_cook import JohnsonCook
 
 BETA = 24.0
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from structure.materials.johnson_cook import JohnsonCook
 from structure import build
+from structure.materials.johnson_cook import JohnsonCook
 from structure.materials.mooney_rivlin import MooneyRivlin
 from structure.materials.polycarbonate import PlasticKinematic
 from structure.materials.prony import Prony

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from helpers import box_mesh
 
-from structure.failure.erosion import Erosion
 from structure import build
+from structure.failure.erosion import Erosion
 from structure.materials.polycarbonate import PlasticKinematic
 
 PC = PlasticKinematic.polycarbonate_cwiklak2024()

@@ -12,11 +12,10 @@ import pytest
 import scipy.sparse.linalg as spl
 from scipy.integrate import solve_bvp
 
-from structure import Structure
-from structure.materials.johnson_cook import JohnsonCook
-from structure import build
-from structure.materials.linear_elastic import ElasticMaterial
+from structure import Structure, build
 from structure.analysis.springback import face_load, relax, residual_deflection_lines, springback
+from structure.materials.johnson_cook import JohnsonCook
+from structure.materials.linear_elastic import ElasticMaterial
 
 from helpers import FIXED, quarter_disc
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from helpers import box_mesh
 
-from structure.failure.erosion import Erosion
 from structure import build
-from structure.materials.polycarbonate import FAILED, FAILURE_STRAIN, PlasticKinematic, update
+from structure.failure.erosion import Erosion
 from structure.failure.regularisation import failure_strain
+from structure.materials.polycarbonate import FAILED, FAILURE_STRAIN, PlasticKinematic, update
 
 PC = PlasticKinematic.polycarbonate_cwiklak2024()
 L, W, T = 12e-3, 2e-3, 0.5e-3                    # strip, one Hex2 element through T
