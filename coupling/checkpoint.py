@@ -112,7 +112,7 @@ def prepare_resume(folder, sets=(), checkpoint_interval: float | None = None):
     run.raw = raw
     if checkpoint_interval is not None:
         checkpoints.interval = check_interval(checkpoint_interval)
-    run.compile_s = warm_kernels(cfg)
+    run.compile_s, run.first_step_s = warm_kernels(cfg), None
     remove_earlier_outputs(run.out, ("last_state*", "residual_deflection.csv", "report"))
     write_json(run.out / "summary.json", started(run))
     run.recorder.history.reopen()

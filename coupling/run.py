@@ -55,6 +55,7 @@ class Run:
     state: CouplingState
     recorder: Recorder
     compile_s: float
+    first_step_s: float | None = None    # (``step``; None: not yet taken in this process)
 
 
 def run_case(cfg: CaseConfig, raw: dict, out: Path, progress=True, snapshots=False, checkpoint_interval=None):
@@ -81,8 +82,11 @@ def complete(run: Run, t_start: float, progress=True, checkpoints=None):
     """March a set-up run to its end and finish it; raise when it did not complete."""
     t_loop = time.perf_counter()
     status, message = march(run, progress, checkpoints)
+    first = run.first_step_s or 0.0
+    stepping_s = time.perf_counter() - t_loop - first
+    run.compile_s += first
     run.recorder.close(run.state, status == "completed")
-    summary = finish(run, status, message, time.perf_counter() - t_loop, t_start)
+    summary = finish(run, status, message, stepping_s, t_start)
     if status == "diverged":
         raise Divergence(f"{message}; last state and history written to {run.out}")
     if status == "interrupted":
@@ -121,7 +125,7 @@ def march(run: Run, progress=True, checkpoints=None) -> tuple[str, str]:
     with stop_signals() as caught:
         try:
             while run.scheme.running(t.end, t.max_steps):
-                run.scheme.step(run.state, t.end)
+                step(run)
                 run.recorder.after_step(run.state)
                 if checkpoints is not None:
                     checkpoints.after_step(run)
@@ -136,6 +140,21 @@ def march(run: Run, progress=True, checkpoints=None) -> tuple[str, str]:
             if bar is not None:
                 bar.close()
     return "completed", ""
+
+
+def step(run: Run) -> None:
+    """One step of the scheme. The first one in this process is timed apart (``first_step_s``,
+    booked as compile time, and left out of the time split): numba compiles the target's
+    kernels, or loads them from its cache, on their first call, which ``warm_kernels`` does not
+    cover."""
+    if run.first_step_s is not None:
+        run.scheme.step(run.state, run.cfg.time.end)
+        return
+    split = dict(run.state.time_split_s)
+    t0 = time.perf_counter()
+    run.scheme.step(run.state, run.cfg.time.end)
+    run.first_step_s = time.perf_counter() - t0
+    run.state.time_split_s.update(split)
 
 
 def stopped(run: Run, checkpoints, message: str) -> tuple[str, str]:

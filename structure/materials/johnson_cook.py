@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import IsotropicElastic, check_value, kinematics, rotate_voigt
+from .material_point import IsotropicElastic, check_value, elastic_increment, kinematics, point_kernels, rotate_voigt
 
 N_HISTORY = 4
 _OWNER = "JohnsonCook"
@@ -46,11 +46,9 @@ _OWNER = "JohnsonCook"
 
 @dataclass(frozen=True)
 class JohnsonCook(IsotropicElastic):
-    """Johnson-Cook constants, SI units (Pa, K, kg/m^3, J/(kg K), 1/s)."""
+    """Johnson-Cook constants after E, nu and rho (``IsotropicElastic``), SI units (Pa, K, kg/m^3,
+    J/(kg K), 1/s)."""
 
-    E: float | None = None            # Young's modulus, Pa
-    nu: float | None = None           # Poisson's ratio, -
-    rho: float | None = None          # density, kg/m^3
     A: float | None = None            # initial yield stress, Pa
     B: float | None = None            # hardening modulus, Pa
     n: float | None = None            # hardening exponent, -
@@ -98,14 +96,6 @@ class JohnsonCook(IsotropicElastic):
                          self.eps_dot0, self.m, self.T_room, self.T_melt, self.taylor_quinney,
                          self.rho, self.cp], dtype=np.float64)
 
-    @property
-    def update(self):
-        return update
-
-    @property
-    def update_batch(self):
-        return update_batch
-
 
 @njit(cache=True)
 def _flow(p, ep, d, dt, theta):
@@ -127,12 +117,7 @@ def update(params, F_new, F_old, dt, sigma, hist):
     G = params[0]; K = params[1]
     de, q, jm = kinematics(F_new, F_old)
     rotate_voigt(q, sigma, 0)
-    tr = de[0] + de[1] + de[2]
-    lam = K - 2.0 * G / 3.0
-    for i in range(3):
-        sigma[i] += lam * tr + 2.0 * G * de[i]
-    for i in range(3, 6):
-        sigma[i] += 2.0 * G * de[i]
+    elastic_increment(G, K, de, sigma)
     mean = (sigma[0] + sigma[1] + sigma[2]) / 3.0
     s0 = sigma[0] - mean; s1 = sigma[1] - mean; s2 = sigma[2] - mean
     qtr = math.sqrt(1.5 * (s0 * s0 + s1 * s1 + s2 * s2
@@ -188,3 +173,6 @@ def update_batch(params, F_new, F_old, dt, sigma, hist):
     """``update`` over n points: F_new, F_old (n,3,3), sigma (n,6), hist (n,4), in place."""
     for i in prange(F_new.shape[0]):
         update(params, F_new[i], F_old[i], dt, sigma[i], hist[i])
+
+
+point_kernels(JohnsonCook, update, update_batch)

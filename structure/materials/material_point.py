@@ -36,6 +36,7 @@ here delete ``structure/materials/__pycache__/*.nb[ic]`` (a fresh clone is unaff
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -67,8 +68,14 @@ class WaveSpeed:
         return math.sqrt(self.dilatational_modulus() / self.rho)
 
 
+@dataclass(frozen=True)
 class IsotropicElastic(WaveSpeed):
-    """Mixin for models whose elasticity is Young's modulus ``E`` [Pa] and Poisson ratio ``nu``."""
+    """Base of the models whose elasticity is Young's modulus and Poisson's ratio: their first
+    three fields (the models' own follow)."""
+
+    E: float | None = None            # Young's modulus, Pa
+    nu: float | None = None           # Poisson's ratio, -
+    rho: float | None = None          # density, kg/m^3
 
     def shear_modulus(self) -> float:
         return self.E / (2.0 * (1.0 + self.nu))
@@ -79,6 +86,13 @@ class IsotropicElastic(WaveSpeed):
     def dilatational_modulus(self) -> float:
         """K + 4G/3 [Pa]: the P-wave modulus, for the stable time step."""
         return self.bulk_modulus() + 4.0 * self.shear_modulus() / 3.0
+
+
+def point_kernels(cls, update, update_batch) -> None:
+    """Give a model's dataclass its module's point kernels as ``cls.update`` and
+    ``cls.update_batch`` (the contract above), called once at the end of each model module."""
+    cls.update = staticmethod(update)
+    cls.update_batch = staticmethod(update_batch)
 
 
 # ----------------------------------------------------------------------------- validation
@@ -175,6 +189,18 @@ def _det(f):
     return (f[0, 0] * (f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1])
             - f[0, 1] * (f[1, 0] * f[2, 2] - f[1, 2] * f[2, 0])
             + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]))
+
+
+@njit(cache=True)
+def elastic_increment(G, K, de, sigma):
+    """Hooke's law on the strain increment, in place: sigma += lambda tr(de) I + 2 G de (Voigt,
+    tensor shear), lambda = K - 2G/3: the elastic trial stress of the hypoelastic models."""
+    tr = de[0] + de[1] + de[2]
+    lam = K - 2.0 * G / 3.0
+    for i in range(3):
+        sigma[i] += lam * tr + 2.0 * G * de[i]
+    for i in range(3, 6):
+        sigma[i] += 2.0 * G * de[i]
 
 
 @njit(cache=True)

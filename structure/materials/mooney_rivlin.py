@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import WaveSpeed, check_value
+from .material_point import WaveSpeed, check_value, point_kernels
 
 N_HISTORY = 1
 _OWNER = "MooneyRivlin"
@@ -83,14 +83,6 @@ class MooneyRivlin(WaveSpeed):
     def params(self) -> np.ndarray:
         return np.array([self.C10, self.C01, self.K], dtype=np.float64)
 
-    @property
-    def update(self):
-        return update
-
-    @property
-    def update_batch(self):
-        return update_batch
-
 
 @njit(cache=True)
 def update(params, F_new, F_old, dt, sigma, hist):
@@ -141,3 +133,6 @@ def update_batch(params, F_new, F_old, dt, sigma, hist):
     """``update`` over n points: F_new (n,3,3) (F_old unused), sigma (n,6), hist (n,1), in place."""
     for i in prange(F_new.shape[0]):
         update(params, F_new[i], F_old[i], dt, sigma[i], hist[i])
+
+
+point_kernels(MooneyRivlin, update, update_batch)

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import IsotropicElastic, check_value, kinematics, rotate_voigt
+from .material_point import IsotropicElastic, check_value, elastic_increment, kinematics, point_kernels, rotate_voigt
 
 N_HISTORY = 11
 FAILED = 3                     # hist column of the failed flag
@@ -52,11 +52,8 @@ _OWNER = "PlasticKinematic"
 
 @dataclass(frozen=True)
 class PlasticKinematic(IsotropicElastic):
-    """MAT_PLASTIC_KINEMATIC constants, SI units (Pa, kg/m^3)."""
+    """MAT_PLASTIC_KINEMATIC constants after E, nu and rho (``IsotropicElastic``), SI units (Pa, kg/m^3)."""
 
-    E: float | None = None                # Young's modulus, Pa
-    nu: float | None = None               # Poisson's ratio, -
-    rho: float | None = None              # density, kg/m^3
     sigma_y: float | None = None          # initial yield stress, Pa
     E_t: float | None = None              # tangent modulus, Pa (0 <= E_t < E)
     beta: float | None = None             # hardening parameter: 0 kinematic, 1 isotropic
@@ -107,14 +104,6 @@ class PlasticKinematic(IsotropicElastic):
                          self.hardening_modulus(), self.beta, self.failure_strain],
                         dtype=np.float64)
 
-    @property
-    def update(self):
-        return update
-
-    @property
-    def update_batch(self):
-        return update_batch
-
 
 @njit(cache=True)
 def failed_update(K, de, sigma):
@@ -136,12 +125,7 @@ def update(params, F_new, F_old, dt, sigma, hist):
         return
     rotate_voigt(q, sigma, 0)
     rotate_voigt(q, hist, 4)
-    tr = de[0] + de[1] + de[2]
-    lam = K - 2.0 * G / 3.0
-    for i in range(3):
-        sigma[i] += lam * tr + 2.0 * G * de[i]
-    for i in range(3, 6):
-        sigma[i] += 2.0 * G * de[i]
+    elastic_increment(G, K, de, sigma)
     mean = (sigma[0] + sigma[1] + sigma[2]) / 3.0
     x0 = sigma[0] - mean - hist[4]; x1 = sigma[1] - mean - hist[5]; x2 = sigma[2] - mean - hist[6]
     x3 = sigma[3] - hist[7]; x4 = sigma[4] - hist[8]; x5 = sigma[5] - hist[9]
@@ -176,3 +160,6 @@ def update_batch(params, F_new, F_old, dt, sigma, hist):
     """``update`` over n points: F_new, F_old (n,3,3), sigma (n,6), hist (n,10), in place."""
     for i in prange(F_new.shape[0]):
         update(params, F_new[i], F_old[i], dt, sigma[i], hist[i])
+
+
+point_kernels(PlasticKinematic, update, update_batch)

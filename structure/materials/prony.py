@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import WaveSpeed, check_value, kinematics, rotate_voigt
+from .material_point import WaveSpeed, check_value, kinematics, point_kernels, rotate_voigt
 
 _OWNER = "Prony"
 
@@ -120,14 +120,6 @@ class Prony(WaveSpeed):
     def params(self) -> np.ndarray:
         return np.array([self.K, self.G0, self.g_inf, float(self.n_terms), *self.g, *self.tau],
                         dtype=np.float64)
-
-    @property
-    def update(self):
-        return update
-
-    @property
-    def update_batch(self):
-        return update_batch
 
 
 @njit(cache=True)
@@ -234,3 +226,6 @@ def update_batch(params, F_new, F_old, dt, sigma, hist):
     fac = step_factors(params, dt)
     for i in prange(F_new.shape[0]):
         update_prepared(params, fac, F_new[i], F_old[i], sigma[i], hist[i])
+
+
+point_kernels(Prony, update, update_batch)
