@@ -14,7 +14,7 @@ from projectile.particles import estimated_count, generate
 from projectile.solver import SPHSolver, memory_estimate, warmup
 from projectile.state import ParticleState
 
-from .clamps import clamp_supports
+from .clamps import clamp_supports, frees_border
 from .config import CaseConfig
 from .contact import ContactSurface
 from .fe_target import StructureTarget
@@ -64,6 +64,8 @@ def build_target(cfg: CaseConfig) -> Target:
     if t.mass_scaling > 0:
         s.scale_mass(t.mass_scaling, t.mass_scaling_axis, radial=t.mass_scaling_columns == "radial",
                      region=t.mass_scaling_region or None)
+    if frees_border(t.clamp):
+        s.scale_small_elements("clamped", t.mass_scaling_axis)
     failing = [r for r, c in nonlinear.items() if isinstance(c.material, PlasticKinematic)]
     if len(failing) > 1:
         raise ValueError(f"target.materials: erosion in one region at a time, got {failing}")

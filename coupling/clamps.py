@@ -19,6 +19,13 @@ from .checks import check
 KINDS = ("built_in", "pinned_holes", "friction")
 
 
+def frees_border(spec: dict) -> bool:
+    """Whether the clamp lets the border slide in plane (``pinned_holes``, ``friction``): its
+    small elements around the bolt holes then take part in the stable step, so the build scales
+    their mass (``Structure.scale_small_elements``)."""
+    return bool(spec) and spec.get("kind") in ("pinned_holes", "friction")
+
+
 def holes_of(mesh) -> list[str]:
     """The mesh's ``bolt_hole_<i>`` groups in order."""
     return sorted((g for g in mesh.surfaces if g.startswith("bolt_hole_") and g[10:].isdigit()),

@@ -198,14 +198,17 @@ class StructureTarget:
                     springback_time_s=sb.relax.time), sb.lines
 
     def figures(self):
-        """Erosion figures (when the target erodes): punctured, the first erosion's time [s],
-        the number, mass [kg] and energy [J] (kinetic + internal) of the eroded elements."""
+        """The mass added by scaling small elements [kg] (when any was), and the erosion figures
+        (when the target erodes): punctured, the first erosion's time [s], the number, mass [kg]
+        and energy [J] (kinetic + internal) of the eroded elements."""
+        added = self.structure.added_mass
+        out = dict(added_mass_kg=added) if added > 0 else {}
         e = self.erosion
         if e is None:
-            return {}
-        return dict(punctured=bool(e.eroded), first_erosion_s=self.first_erosion_s,
-                    eroded_elements=len(e.eroded), eroded_mass_kg=float(e.eroded_mass),
-                    eroded_energy_J=float(e.removed_energy))
+            return out
+        return out | dict(punctured=bool(e.eroded), first_erosion_s=self.first_erosion_s,
+                          eroded_elements=len(e.eroded), eroded_mass_kg=float(e.eroded_mass),
+                          eroded_energy_J=float(e.removed_energy))
 
     def vtk(self):
         """(points, cells, point data) of the structure's mesh for ParaView: the hexahedra's corner

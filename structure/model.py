@@ -32,6 +32,7 @@ from .materials.linear_elastic import ElasticMaterial, get_material
 from .stepping.accounting import MassEnergyAccount
 from .stepping.explicit import ExplicitStepping, ForceContributor
 from .stepping.mass_scaling import SelectiveMassScaling
+from .stepping.small_elements import in_plane_size, node_factors
 
 
 class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
@@ -65,6 +66,8 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         self.ties, self.springs = list(ties), list(springs)
         self.K = self._add_connections(K).tocsr()
         self.K.sort_indices()
+        self.K_blocks = self.K.tobsr(blocksize=(3, 3))     # the same K in node blocks, for stepping
+        self.K_blocks.sort_indices()
         self.fixed = list(fixed)
         self.free = self._free_dofs()
         self.mass = np.repeat(self.node_mass, 3)
@@ -72,6 +75,7 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         self.contributors: list[ForceContributor] = []
         self._after_step, self._losses = [], []
         self.mass_scaling = None
+        self.added_mass = 0.0        # kg, by scale_small_elements
         self.reset()
 
     # -- set-up -----------------------------------------------------------------------
@@ -125,6 +129,27 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
             for c in f.components:
                 free[3 * nodes + "xyz".index(c)] = 0.0
         return free
+
+    def scale_small_elements(self, group: str, axis=(0.0, 0.0, 1.0)) -> float:
+        """Mass scaling of the elements that touch surface group ``group`` and are smaller in
+        plane than the smallest of the other elements (``stepping.small_elements``): their
+        nodes' masses grow so that their in-plane step reaches that element's. Returns the mass
+        added [kg] (also ``added_mass``)."""
+        self._no_pending("scale_small_elements")
+        h = in_plane_size(self.X, self.mesh.hexes, self.mesh.hex_volumes(), axis)
+        touching = np.isin(self.disc.conn, self.surface_nodes(group)).any(axis=1)
+        if touching.all() or not touching.any():
+            return 0.0
+        f = node_factors(self.disc.conn[touching], h[touching], float(h[~touching].min()), self.n_nodes)
+        added = float(((f - 1.0) * self.node_mass).sum())
+        self.node_mass = self.node_mass * f
+        self._node_mass0 = self._node_mass0 * f
+        self.mass = np.repeat(self.node_mass, 3)
+        live = self.mass > 0
+        self.minv = np.where(live, self.free / np.where(live, self.mass, 1.0), 0.0)
+        self.added_mass += added
+        self._dt_stable = None
+        return added
 
     def add_contributor(self, c: ForceContributor):
         self.contributors.append(c)

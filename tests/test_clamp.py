@@ -97,3 +97,22 @@ def test_bad_clamp_is_one_line(sets, message):
 
 def test_preload_from_the_torque():
     assert ClampSpec(**SPEC).preload == pytest.approx(2.0 / (0.2 * 0.008))
+
+
+def test_a_sliding_border_keeps_the_held_border_s_step():
+    """With the border free to slide (friction, pinned holes), the small elements around the
+    meshed bolt holes would set the stable step (a third of the built-in clamp's at 10 mm);
+    the build scales their mass (``Structure.scale_small_elements``) so that the step stays
+    within 10 % of the built-in one's. Only nodes of elements touching the clamped faces gain
+    mass, and no node loses any."""
+    def built(kind):
+        cfg, _ = load_case("zhou2019_plate_gelatine_122ms", [f"target.clamp.kind='{kind}'"])
+        return build_target(cfg).structure
+    held, sliding = built("built_in"), built("friction")
+    assert held.added_mass == 0.0 and sliding.added_mass > 0.0
+    assert sliding.stable_dt() >= 0.9 * held.stable_dt()
+    gained = sliding.node_mass > held.node_mass * (1 + 1e-12)
+    strip = np.isin(sliding.disc.conn, sliding.surface_nodes("clamped")).any(axis=1)
+    assert np.isin(np.flatnonzero(gained), sliding.disc.conn[strip]).all()
+    assert np.all(sliding.node_mass >= held.node_mass * (1 - 1e-12))
+    assert sliding.node_mass.sum() - held.node_mass.sum() == pytest.approx(sliding.added_mass, rel=1e-9)

@@ -96,3 +96,19 @@ def test_cantilever_tip_displacement_beam_theory():
     # equilibrium: the clamp carries the load
     # equilibrium: the structure pushes the clamp with the applied load
     assert s.reaction("root")[2] == pytest.approx(P, rel=1e-6)
+
+
+@pytest.mark.parametrize("element", ["hex1", "hex2"])
+def test_stepping_matvec_of_node_blocks_equals_the_assembled_stiffness(element):
+    """The step's internal force K (u + beta v) from K's 3 x 3 node blocks (``block_matvec``,
+    parallel) equals scipy's product with the assembled CSR K to round-off, ties included."""
+    from structure.stepping.kernels import block_matvec
+    s = default_structure(meshes.tube(length=0.2, n_circ=8, axial_size=0.05), element=element)
+    rng = np.random.default_rng(3)
+    u, v = rng.standard_normal(3 * s.n_nodes), rng.standard_normal(3 * s.n_nodes)
+    out = np.empty_like(u)
+    B = s.K_blocks
+    block_matvec(B.indptr, B.indices, B.data, u, v, 0.25, out)
+    ref = s.K @ (u + 0.25 * v)
+    assert np.abs(out - ref).max() <= 1e-12 * np.abs(ref).max()
+    assert B.nnz <= 1.05 * s.K.nnz   # DOFs node-major: the blocks add few zeros (ties: 1.9 % here)

@@ -34,11 +34,6 @@ import numpy as np
 from . import kernels
 from .stable_step import critical_step
 
-try:    # scipy's own CSR kernel (what K @ x runs), writing into a preallocated vector
-    from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
-except ImportError:     # pragma: no cover - private scipy module moved: numba fallback
-    _csr_matvec = None
-
 _NO_ACC = np.empty(0)    # "no precomputed acceleration" for the step kernels
 
 class ForceContributor(Protocol):
@@ -149,15 +144,9 @@ class ExplicitStepping:
         return self.stable_dt()
 
     def _update_internal_force(self, dt):
-        """f_int = K (u + beta v) + contributors: one CSR matvec, into the state's buffer."""
-        K, b = self.K, self.damping.beta
-        if _csr_matvec is None:
-            kernels.csr_matvec_combined(K.indptr, K.indices, K.data, self.state.u, self.state.v, b,
-                                        self.state.f_int)
-        else:
-            x = self.state.u if b == 0.0 else self.state.u + b * self.state.v
-            self.state.f_int[:] = 0.0
-            _csr_matvec(K.shape[0], K.shape[1], K.indptr, K.indices, K.data, x, self.state.f_int)
+        """f_int = K (u + beta v) + contributors: one matvec of K's 3 x 3 blocks, into the state's buffer."""
+        B, b = self.K_blocks, self.damping.beta
+        kernels.block_matvec(B.indptr, B.indices, B.data, self.state.u, self.state.v, b, self.state.f_int)
         if b != 0.0:
             self._fK, self._fK_prev = self._fK_prev, self._fK
             self._fK[:] = self.state.f_int

@@ -17,7 +17,7 @@ means the lumped M^-1 = ``minv``.
 """
 from __future__ import annotations
 
-from numba import njit
+from numba import njit, prange
 
 # the work account (Structure.work) the step kernels add to [J]
 EXTERNAL_WORK = 0          # trapezoidal work of f_ext
@@ -45,23 +45,25 @@ def predictor(u, v, f_ext, f_int, minv, free, alpha, dt, work, wext, acc):
     work[INTERNAL_WORK] += wi
 
 
-@njit(cache=True, fastmath=True, boundscheck=False)
-def csr_matvec_combined(indptr, indices, data, u, v, beta, out):
-    """out = K (u + beta v) for K in CSR form."""
-    n = out.shape[0]
-    if beta == 0.0:
-        for i in range(n):
-            s = 0.0
-            for j in range(indptr[i], indptr[i + 1]):
-                s += data[j] * u[indices[j]]
-            out[i] = s
-    else:
-        for i in range(n):
-            s = 0.0
-            for j in range(indptr[i], indptr[i + 1]):
-                k = indices[j]
-                s += data[j] * (u[k] + beta * v[k])
-            out[i] = s
+@njit(parallel=True, fastmath=True, cache=True)
+def block_matvec(indptr, indices, blocks, u, v, beta, out):
+    """out = K (u + beta v) for K in 3 x 3 blocks (scipy's BSR layout: block row i holds
+    ``blocks[indptr[i]:indptr[i + 1]]`` in block columns ``indices[...]``), one parallel pass over
+    the node rows. A block's nine numbers share one column index (a ninth of CSR's index
+    traffic), and the pass runs on every thread, where scipy's CSR kernel is serial."""
+    for bi in prange(indptr.shape[0] - 1):
+        s0 = s1 = s2 = 0.0
+        for k in range(indptr[bi], indptr[bi + 1]):
+            j = 3 * indices[k]
+            x0 = u[j] + beta * v[j]
+            x1 = u[j + 1] + beta * v[j + 1]
+            x2 = u[j + 2] + beta * v[j + 2]
+            s0 += blocks[k, 0, 0] * x0 + blocks[k, 0, 1] * x1 + blocks[k, 0, 2] * x2
+            s1 += blocks[k, 1, 0] * x0 + blocks[k, 1, 1] * x1 + blocks[k, 1, 2] * x2
+            s2 += blocks[k, 2, 0] * x0 + blocks[k, 2, 1] * x1 + blocks[k, 2, 2] * x2
+        out[3 * bi] = s0
+        out[3 * bi + 1] = s1
+        out[3 * bi + 2] = s2
 
 
 @njit(cache=True)
