@@ -15,6 +15,7 @@ them), e.g. ``--set target.mesh_params.plate_layers=10``.
 from __future__ import annotations
 
 import argparse
+import resource
 import tempfile
 
 from coupling.build import build_target
@@ -59,6 +60,8 @@ def main():
     print("  split: " + ", ".join(f"{k[:-2]} {v:.1f} s ({v / step:.0%})" for k, v in split.items()))
     print(f"  impulse ratio {r['impulse_ratio']:.3f}, energy error {r['energy_error']:.2%}, "
           f"status {r['status']}; outputs in {out}")
+    print(f"  peak resident memory (ru_maxrss): {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB "
+          "(goal: under 2 GB at the published resolution)")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -92,6 +93,8 @@ def main():
                 ratios = [f"{s} / alone = {wall[s] / wall['alone']:.2f}x (goal {goal})"
                           for s, goal in (("pair", "<= 2.5x"), ("busy", "<= 2x")) if s in wall]
                 print(f"{policy:>8}: " + "; ".join(ratios))
+    print(f"peak resident memory of the largest run (ru_maxrss of the children): "
+          f"{resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024:.0f} MiB")
 
 
 if __name__ == "__main__":

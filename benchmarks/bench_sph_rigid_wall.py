@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import resource
 import subprocess
 import time
 from pathlib import Path
@@ -174,5 +175,10 @@ def _measure(args, sets, label):
     return ps, args.steps / total
 
 
+def peak_memory():
+    print(f"peak resident memory (ru_maxrss): {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
+
+
 if __name__ == "__main__":
     main()
+    peak_memory()

@@ -1,0 +1,72 @@
+"""Benchmark: the structure step's stiffness product, K x, on the assembled K of a case.
+
+Times scipy's CSR kernel (serial; what ``K @ x`` runs), scipy's BSR kernel, and the step's own
+``structure.stepping.kernels.block_matvec`` (numba, parallel over K's 3 x 3 node blocks) on one
+and two threads, on the K of a built-in case's target (default the [Zhou2019] laminate: 66 945
+DOFs, 5.9 M non-zeros). Each checks against ``K @ x`` first; rounds alternate the kernels and
+the medians and ranges are printed side by side, with the peak resident memory.
+
+    python benchmarks/bench_block_matvec.py [--case zhou2019_laminate_gelatine_128ms] [--rounds 5] [--calls 40]
+"""
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+
+import numba
+import numpy as np
+from scipy.sparse._sparsetools import bsr_matvec, csr_matvec
+
+from coupling.build import build_target
+from coupling.config import load_case
+from structure.stepping.kernels import block_matvec
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", default="zhou2019_laminate_gelatine_128ms")
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--calls", type=int, default=40)
+    a = ap.parse_args()
+    s = build_target(load_case(a.case, [])[0]).structure
+    K, B = s.K, s.K_blocks
+    print(f"{a.case}: K {K.shape[0]} DOFs, {K.nnz} non-zeros, {B.nnz // 9} blocks (fill {B.nnz / K.nnz:.4f})")
+    x = np.random.default_rng(0).standard_normal(K.shape[0])
+    zero, y, ref = np.zeros_like(x), np.zeros_like(x), K @ x
+    flat = B.data.reshape(-1)
+
+    def scipy_csr():
+        y[:] = 0.0
+        csr_matvec(K.shape[0], K.shape[1], K.indptr, K.indices, K.data, x, y)
+
+    def scipy_bsr():
+        y[:] = 0.0
+        bsr_matvec(K.shape[0] // 3, K.shape[1] // 3, 3, 3, B.indptr, B.indices, flat, x, y)
+
+    def blocks():
+        block_matvec(B.indptr, B.indices, B.data, x, zero, 0.0, y)
+
+    kernels = [("scipy CSR", scipy_csr, 1), ("scipy BSR", scipy_bsr, 1), ("block_matvec", blocks, 1),
+               ("block_matvec", blocks, min(2, numba.config.NUMBA_NUM_THREADS))]
+    for name, f, _ in kernels:
+        f()
+        assert np.abs(y - ref).max() <= 1e-12 * np.abs(ref).max(), name
+    times = {k: [] for k in range(len(kernels))}
+    for _ in range(a.rounds):
+        for k, (name, f, threads) in enumerate(kernels):
+            numba.set_num_threads(threads)
+            t0 = time.perf_counter()
+            for _ in range(a.calls):
+                f()
+            times[k].append((time.perf_counter() - t0) / a.calls * 1e3)
+    base = np.median(times[0])
+    for k, (name, _, threads) in enumerate(kernels):
+        t = np.array(times[k])
+        print(f"  {name:>12}, {threads} thread(s): {np.median(t):6.2f} ms ({t.min():.2f}-{t.max():.2f}), "
+              f"{base / np.median(t):.2f}x scipy CSR")
+    print(f"peak resident memory (ru_maxrss): {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
+
+
+if __name__ == "__main__":
+    main()
