@@ -127,7 +127,9 @@ def test_targets_implement_the_protocol(case, sets):
     target = build_target(cfg)
     assert isinstance(target, Target)
     assert target.refresh_surface(0.0) is False              # no erosion: the surface stays
-    assert target.figures() == {}                            # no erosion figures either
+    # no erosion figures either; the friction-clamped plate reports the mass its small border
+    # elements were given (``Structure.scale_small_elements``), the rigid wall nothing
+    assert set(target.figures()) == ({"added_mass_kg"} if case != CASE else set())
 
 
 def test_progress_in_a_log_is_plain_lines():
