@@ -161,3 +161,17 @@ def test_thread_count_follows_the_usable_cores(capsys, monkeypatch):
         threads.choose()
     with pytest.raises(ValueError, match="--threads = '-1'"):
         threads.choose("-1")
+
+
+@pytest.mark.parametrize("user, expected", [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
+def test_openmp_workers_sleep_unless_the_user_says_otherwise(user, expected):
+    """Importing the solvers sets OpenMP's wait policy to passive (idle workers sleep instead of
+    spinning: the spinning default stalled runs beside a busy process, docs/performance.md) and
+    leaves a policy the user has set alone."""
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    if user is not None:
+        env["OMP_WAIT_POLICY"] = user
+    for package in ("projectile", "structure"):
+        out = subprocess.run([sys.executable, "-c", f"import os, {package}; print(os.environ['OMP_WAIT_POLICY'])"],
+                             env=env, capture_output=True, text=True, check=True).stdout.strip()
+        assert out == expected, package
