@@ -123,9 +123,9 @@ def main():
         for k in range(a.steps):                         # the new loop's parts
             u = u_at(k0 + k)
             t = [time.perf_counter()]
-            element_loop.fused_forces(c.material_id, c.params, element_loop.step_work(
-                c.material_id, c.params, dt), u, c.conn, c.G, c.GT, c.M, c.w, c.alive,
-                dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe,
+            element_loop.fused_forces(
+                (c.material_id, c.params, element_loop.step_work(c.material_id, c.params, dt)),
+                (c.conn, c.G, c.GT, c.M, c.w, c.alive), u, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe,
                 max(1, element_loop.CHUNKS_PER_THREAD * th))
             t.append(time.perf_counter())
             element_loop.scatter(c.conn, c._fe, c.alive, f)

@@ -133,10 +133,14 @@ def _force(pm, GT, a):
 
 
 @njit(parallel=True, cache=True)
-def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, hist, P, wint,
-                 fe, nchunk):
+def fused_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk):
     """One element pass (module docstring) over the live elements (the scatter skips the
-    dead ones, whose fe is left as it was)."""
+    dead ones, whose fe is left as it was). ``material`` = (id, params, step work of
+    ``step_work``), ``elements`` = (conn, G, GT, M, w, alive), both read only; the arrays the
+    pass writes (F, sigma, hist, P, wint, fe) come on their own (a prange loop's writes to an
+    array unpacked from a tuple are lost in numba 0.68.1: docs/architecture.md)."""
+    mid, params, work = material
+    conn, G, GT, M, w, alive = elements
     ne, nq, nn = M.shape[0], M.shape[1], conn.shape[1]
     per = (ne + nchunk - 1) // nchunk
     for ch in prange(nchunk):
@@ -195,8 +199,8 @@ def fused_forces(mid, params, work, u, conn, G, GT, M, w, alive, dt, F, sigma, h
 def run_fused(c, u, dt, f_int) -> None:
     """``LargeDeformation.add_force`` of a material with a fused id: element pass, scatter."""
     nchunk = max(1, min(c.n_elements, CHUNKS_PER_THREAD * numba.get_num_threads()))
-    fused_forces(c.material_id, c.params, step_work(c.material_id, c.params, dt), u, c.conn,
-                 c.G, c.GT, c.M, c.w, c.alive, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe, nchunk)
+    fused_forces((c.material_id, c.params, step_work(c.material_id, c.params, dt)),
+                 (c.conn, c.G, c.GT, c.M, c.w, c.alive), u, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe, nchunk)
     scatter(c.conn, c._fe, c.alive, f_int)
 
 

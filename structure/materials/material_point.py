@@ -191,7 +191,7 @@ def _det(f):
             + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def elastic_increment(G, K, de, sigma):
     """Hooke's law on the strain increment, in place: sigma += lambda tr(de) I + 2 G de (Voigt,
     tensor shear), lambda = K - 2G/3: the elastic trial stress of the hypoelastic models."""
