@@ -75,3 +75,21 @@ def load(rev: str, package: str = "structure", *modules: str):
     for m in modules:
         submodule(name, m)
     return importlib.import_module(name)
+
+
+def tree(rev: str) -> Path:
+    """The whole repository as of git revision ``rev``, extracted once (``git archive``) into
+    ``~/.cache/birdstrike-baseline/<rev>/tree``, for running that revision's command line in a
+    separate process (``cwd`` and ``PYTHONPATH`` there). Returns the folder."""
+    full = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], check=True,
+                          capture_output=True, text=True).stdout.strip()
+    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    target = cache / "birdstrike-baseline" / full / "tree"
+    if not (target / "pyproject.toml").exists():
+        data = subprocess.run(["git", "-C", str(ROOT), "archive", full], check=True, capture_output=True).stdout
+        tmp = target.with_name(".tree.tmp")
+        tmp.mkdir(parents=True, exist_ok=True)
+        with tarfile.open(fileobj=io.BytesIO(data)) as tar:
+            tar.extractall(tmp, filter="data")
+        tmp.rename(target)
+    return target
