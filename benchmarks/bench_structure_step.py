@@ -6,6 +6,7 @@ the same stiffness (issue 3 sec. 7). Goal: step <= 1.5 x matvec. Prints both and
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 
 import numpy as np
@@ -48,6 +49,7 @@ def main():
     print(f"scipy CSR matvec K @ x : {1e6 * t_mv:9.1f} us")
     print(f"explicit step          : {1e6 * t_st:9.1f} us")
     print(f"ratio step / matvec    : {t_st / t_mv:9.2f}  (goal <= 1.5)")
+    print(f"peak resident memory (ru_maxrss): {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -74,6 +75,8 @@ def main():
           f"(load average {load1:.1f} -> {load2:.1f}; cluster start-up included)")
     print(f"  throughput ratio {ratio:.2f}x (goal >= {GOAL}x: {'met' if ratio >= GOAL else 'not met'}); "
           f"peak tube strain: largest relative difference {diff:.1e}")
+    print(f"  peak resident memory (ru_maxrss): this process {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB "
+          "(without the Dask worker processes)")
 
 
 if __name__ == "__main__":
