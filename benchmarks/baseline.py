@@ -51,27 +51,38 @@ def submodule(package, name: str):
     return importlib.import_module(f"{pkg.__name__}.{STRUCTURE_MOVED[name]}")
 
 
+def _short(rev: str) -> str:
+    return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], check=True,
+                          capture_output=True, text=True).stdout.strip()
+
+
+def _extract(full: str, paths: list[str], folder: str) -> Path:
+    """``git archive`` of ``paths`` (all: []) at the short revision ``full``, extracted once into
+    ``~/.cache/birdstrike-baseline/<full>/<folder>``; returns that folder."""
+    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    target = cache / "birdstrike-baseline" / full / folder
+    if not target.exists():
+        data = subprocess.run(["git", "-C", str(ROOT), "archive", full, *paths], check=True,
+                              capture_output=True).stdout
+        tmp = target.with_name(f".{folder}.tmp")
+        tmp.mkdir(parents=True, exist_ok=True)
+        with tarfile.open(fileobj=io.BytesIO(data)) as tar:
+            tar.extractall(tmp, filter="data")
+        (tmp / paths[0] if len(paths) == 1 else tmp).rename(target)
+        if tmp.exists():
+            tmp.rmdir()
+    return target
+
+
 def load(rev: str, package: str = "structure", *modules: str):
     """The package ``package`` as of git revision ``rev`` (a commit-ish), imported as
     ``<package>_<short rev>``, with its submodules ``modules`` (flat names, ``submodule``)
     imported too."""
-    full = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], check=True,
-                          capture_output=True, text=True).stdout.strip()
+    full = _short(rev)
     name = f"{package}_{full}"
-    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    base = cache / "birdstrike-baseline" / full
-    target = base / name
-    if not (target / "__init__.py").exists():
-        data = subprocess.run(["git", "-C", str(ROOT), "archive", full, package], check=True,
-                              capture_output=True).stdout
-        tmp = base / f".{name}.tmp"
-        tmp.mkdir(parents=True, exist_ok=True)
-        with tarfile.open(fileobj=io.BytesIO(data)) as tar:
-            tar.extractall(tmp, filter="data")
-        (tmp / package).rename(target)
-        tmp.rmdir()
-    if str(base) not in sys.path:
-        sys.path.insert(0, str(base))
+    base = str(_extract(full, [package], name).parent)
+    if base not in sys.path:
+        sys.path.insert(0, base)
     for m in modules:
         submodule(name, m)
     return importlib.import_module(name)
@@ -81,15 +92,4 @@ def tree(rev: str) -> Path:
     """The whole repository as of git revision ``rev``, extracted once (``git archive``) into
     ``~/.cache/birdstrike-baseline/<rev>/tree``, for running that revision's command line in a
     separate process (``cwd`` and ``PYTHONPATH`` there). Returns the folder."""
-    full = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], check=True,
-                          capture_output=True, text=True).stdout.strip()
-    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    target = cache / "birdstrike-baseline" / full / "tree"
-    if not (target / "pyproject.toml").exists():
-        data = subprocess.run(["git", "-C", str(ROOT), "archive", full], check=True, capture_output=True).stdout
-        tmp = target.with_name(".tree.tmp")
-        tmp.mkdir(parents=True, exist_ok=True)
-        with tarfile.open(fileobj=io.BytesIO(data)) as tar:
-            tar.extractall(tmp, filter="data")
-        tmp.rename(target)
-    return target
+    return _extract(_short(rev), [], "tree")

@@ -145,11 +145,15 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         self.node_mass = self.node_mass * f
         self._node_mass0 = self._node_mass0 * f
         self.mass = np.repeat(self.node_mass, 3)
-        live = self.mass > 0
-        self.minv = np.where(live, self.free / np.where(live, self.mass, 1.0), 0.0)
+        self._refresh_inverse_mass()
         self.added_mass += added
         self._dt_stable = None
         return added
+
+    def _refresh_inverse_mass(self) -> None:
+        """minv = free / mass after the mass or the free DOFs changed (0 where a node has none)."""
+        live = self.mass > 0
+        self.minv = np.where(live, self.free / np.where(live, self.mass, 1.0), 0.0)
 
     def add_contributor(self, c: ForceContributor):
         self.contributors.append(c)
@@ -171,8 +175,7 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         self.free = sms.clamp_columns(self.free)
         self.state.u *= self.free
         self.state.v *= self.free
-        live = self.mass > 0
-        self.minv = np.where(live, self.free / np.where(live, self.mass, 1.0), 0.0)
+        self._refresh_inverse_mass()
         self.mass_scaling = sms if beta > 0 else None
         self._dt_stable = None
         return sms
