@@ -1,18 +1,16 @@
-"""One-line input errors: each names the field, its unit and what was expected.
+"""The case file's tables checked, each error one line naming the field, its unit and what was
+expected (the format is ``meshes.validation``'s, shared by every package).
 
-``check`` raises ``ValueError("{name} = {value!r} {unit}: expected {what}")``; ``build`` makes a
-frozen configuration dataclass from a table of the case file (unknown and missing keys, types,
-booleans where numbers are expected, non-finite numbers anywhere), the unit of each field from
-``UNITS``.
+``build`` makes a frozen configuration dataclass from a table of the case file (unknown and
+missing keys, types, booleans where numbers are expected, non-finite numbers anywhere), the unit
+of each field from ``UNITS``; the dataclasses check their values with ``require``.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 
-def check(name, ok, value, unit, what):
-    if not ok:
-        raise ValueError(f"{name} = {value!r}{' ' + unit if unit else ''}: expected {what}")
+from meshes.validation import fail, require
 
 
 def is_number(v) -> bool:
@@ -23,7 +21,7 @@ def is_number(v) -> bool:
 def check_direction(name, v):
     """A direction [x, y, z] of non-zero length."""
     ok = isinstance(v, (list, tuple)) and len(v) == 3 and all(is_number(a) for a in v) and any(a != 0 for a in v)
-    check(name, ok, v, "", "a direction [x, y, z] of non-zero length")
+    require(name, ok, v, "", "a direction [x, y, z] of non-zero length")
 
 
 def build(cls, data: dict, prefix: str, **extra):
@@ -40,15 +38,15 @@ def build(cls, data: dict, prefix: str, **extra):
             continue
         name, v = f"{prefix}.{f.name}", data[f.name]
         check_finite(name, v)
-        unit = f" {UNITS[name]}" if name in UNITS else ""
+        unit = UNITS.get(name, "")
         if f.type in ("float", "int") and isinstance(v, bool):
-            raise ValueError(f"{name} = {v!r}{unit}: expected a number, not a boolean")
+            fail(name, v, unit, "a number, not a boolean")
         if f.default is not dataclasses.MISSING and f.default is not None:
             want = type(f.default)
             if want is float and isinstance(v, int) and not isinstance(v, bool):
                 data[f.name] = float(v)
             elif not isinstance(v, want) or isinstance(v, bool) != isinstance(f.default, bool):
-                raise ValueError(f"{name} = {v!r}{unit}: expected {_KIND.get(want, 'a ' + want.__name__)}")
+                fail(name, v, unit, _KIND.get(want, "a " + want.__name__))
     return cls(**data, **extra)
 
 
@@ -65,7 +63,7 @@ UNITS = {"projectile.mass": "kg", "projectile.density": "kg/m^3", "projectile.di
 def check_finite(name, v):
     """Every number in ``v`` (a value, a list or a table of them) finite."""
     if isinstance(v, float) and not math.isfinite(v):
-        raise ValueError(f"{name} = {v!r}: expected a finite number")
+        fail(name, v, "", "a finite number")
     if isinstance(v, (list, tuple)):
         for x in v:
             check_finite(name, x)

@@ -14,7 +14,7 @@ the groups ``clamped`` (the border faces under the frames), ``clamped_front``,
 """
 from __future__ import annotations
 
-from .checks import check
+from meshes.validation import require
 
 KINDS = ("built_in", "pinned_holes", "friction")
 
@@ -40,7 +40,7 @@ def clamp_supports(spec: dict, mesh):
     if not spec:
         return [], None
     kind = spec.get("kind")
-    check("target.clamp.kind", kind in KINDS, kind, "", " or ".join(repr(k) for k in KINDS))
+    require("target.clamp.kind", kind in KINDS, kind, "", " or ".join(repr(k) for k in KINDS))
     need = ["clamped"] + (["clamped_front", "clamped_back"] if kind == "friction" else [])
     missing = [g for g in need if g not in mesh.surfaces]
     holes = holes_of(mesh)

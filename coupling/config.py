@@ -21,7 +21,9 @@ from projectile.particles import BirdGeometry
 from projectile.solver import Numerics
 from projectile.strength import STRENGTH_KINDS
 
-from .checks import build, check, check_direction, check_table, is_number
+from meshes.validation import fail, require
+
+from .checks import build, check_direction, check_table, is_number
 
 CASES_DIR = Path(__file__).parent / "cases"
 EOS_CHOICES = sorted(EOS_KINDS) + ["linear", "cubic"]
@@ -47,15 +49,15 @@ class ProjectileConfig:
 
     def __post_init__(self):
         top = math.inf if self.allow_high_velocity else MAX_VELOCITY
-        check("projectile.velocity", is_number(self.velocity) and 0 < self.velocity <= top, self.velocity, "m/s",
-               f"a positive impact speed in m/s up to {MAX_VELOCITY:g} (bird strike: 50-300 m/s; km/h or mm/s "
-               "given?), or projectile.allow_high_velocity = true for a faster one")
-        check("projectile.aim", len(self.aim) == 2 and all(isinstance(a, (int, float)) for a in self.aim),
-               self.aim, "m", "[a, b], the aim point's offset from the target's impact point along its "
-               "tangent and the second in-plane axis")
-        check("projectile.angle_deg", 0 < self.angle_deg <= 90, self.angle_deg, "deg",
-               "an angle between trajectory and target in (0, 90]")
-        check("projectile.standoff", self.standoff >= 0, self.standoff, "m", "a distance >= 0")
+        require("projectile.velocity", is_number(self.velocity) and 0 < self.velocity <= top, self.velocity, "m/s",
+                f"a positive impact speed in m/s up to {MAX_VELOCITY:g} (bird strike: 50-300 m/s; km/h or mm/s "
+                "given?), or projectile.allow_high_velocity = true for a faster one")
+        require("projectile.aim", len(self.aim) == 2 and all(isinstance(a, (int, float)) for a in self.aim),
+                self.aim, "m", "[a, b], the aim point's offset from the target's impact point along its "
+                "tangent and the second in-plane axis")
+        require("projectile.angle_deg", 0 < self.angle_deg <= 90, self.angle_deg, "deg",
+                "an angle between trajectory and target in (0, 90]")
+        require("projectile.standoff", self.standoff >= 0, self.standoff, "m", "a distance >= 0")
 
 
 @dataclass(frozen=True)
@@ -116,49 +118,49 @@ class TargetConfig:
     clamp: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        check("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",
-               "'rigid_wall' or 'structure'")
+        require("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",
+                "'rigid_wall' or 'structure'")
         if self.kind == "rigid_wall":
             for name in ("size", "segment", "sensor_radius"):
                 v = getattr(self, name)
-                check(f"target.{name}", v > 0, v, "m", "a positive length")
-            check("target.segment", self.segment <= self.size, self.segment, "m",
-                   f"a segment no larger than the wall (target.size = {self.size} m)")
-            check("target.sensor_radius", self.sensor_radius <= self.size / 2, self.sensor_radius, "m",
-                   f"a sensor inside the wall (radius up to target.size / 2 = {self.size / 2} m)")
+                require(f"target.{name}", v > 0, v, "m", "a positive length")
+            require("target.segment", self.segment <= self.size, self.segment, "m",
+                    f"a segment no larger than the wall (target.size = {self.size} m)")
+            require("target.sensor_radius", self.sensor_radius <= self.size / 2, self.sensor_radius, "m",
+                    f"a sensor inside the wall (radius up to target.size / 2 = {self.size / 2} m)")
         else:
-            check("target.mesh", bool(self.mesh), self.mesh, "", "a built-in target name or a .msh path")
+            require("target.mesh", bool(self.mesh), self.mesh, "", "a built-in target name or a .msh path")
             for name, unit in (("joint_stiffness", "Pa/m"), ("rayleigh_alpha", "1/s"), ("rayleigh_beta", "s")):
                 v = getattr(self, name)
-                check(f"target.{name}", v >= 0, v, unit, "a value >= 0")
-            check("target.mass_scaling", self.mass_scaling >= 0, self.mass_scaling, "(dimensionless)",
-                   "a value >= 0 (0: off)")
-            check("target.mass_scaling_columns", self.mass_scaling_columns in ("flat", "radial"),
-                   self.mass_scaling_columns, "", "'flat' or 'radial'")
+                require(f"target.{name}", v >= 0, v, unit, "a value >= 0")
+            require("target.mass_scaling", self.mass_scaling >= 0, self.mass_scaling, "(dimensionless)",
+                    "a value >= 0 (0: off)")
+            require("target.mass_scaling_columns", self.mass_scaling_columns in ("flat", "radial"),
+                    self.mass_scaling_columns, "", "'flat' or 'radial'")
             if self.bolts:
                 ok = set(self.bolts) == {"k_normal", "k_shear"} and all(
                     isinstance(v, (int, float)) and v >= 0 for v in self.bolts.values())
-                check("target.bolts", ok, self.bolts, "N/m", "a table with k_normal and k_shear >= 0")
+                require("target.bolts", ok, self.bolts, "N/m", "a table with k_normal and k_shear >= 0")
             for f in self.fixed:
                 ok = isinstance(f, str) or (isinstance(f, dict) and set(f) <= {"group", "components"}
                                             and "group" in f)
-                check("target.fixed", ok, f, "", "a group name or a table {group, components}")
+                require("target.fixed", ok, f, "", "a group name or a table {group, components}")
             for table, key in (("strain_gauges", "at"), ("probes", "at"), ("reactions", "group")):
                 for col, spec in getattr(self, table).items():
                     ok = isinstance(spec, dict) and set(spec) == {key, "direction"}
-                    check(f"target.{table}.{col}", ok, spec, "", f"a table with {key} and direction = [x, y, z]")
+                    require(f"target.{table}.{col}", ok, spec, "", f"a table with {key} and direction = [x, y, z]")
                     check_direction(f"target.{table}.{col}.direction", spec["direction"])
             check_direction("target.springback_direction", self.springback_direction)
             check_direction("target.mass_scaling_axis", self.mass_scaling_axis)
             for name, spec in self.fields.items():
                 ok = (isinstance(spec, dict) and set(spec) == {"group", "x", "y", "direction", "interval"}
                       and spec["interval"] > 0)
-                check(f"target.fields.{name}", ok, spec, "",
-                       "a table with group, x = [min, max], y = [min, max] [m], direction and interval > 0 [s]")
+                require(f"target.fields.{name}", ok, spec, "",
+                        "a table with group, x = [min, max], y = [min, max] [m], direction and interval > 0 [s]")
             for col, spec in self.gauge_forces.items():
                 ok = isinstance(spec, dict) and set(spec) == {"gauge", "factor"} and spec["gauge"] in self.strain_gauges
-                check(f"target.gauge_forces.{col}", ok, spec, "",
-                       "a table with gauge = a strain_gauges column and factor = E A [N]")
+                require(f"target.gauge_forces.{col}", ok, spec, "",
+                        "a table with gauge = a strain_gauges column and factor = E A [N]")
 
 
 @dataclass(frozen=True)
@@ -170,11 +172,11 @@ class ContactConfig:
     damping: float = 0.2
 
     def __post_init__(self):
-        check("contact.thickness", 0 < self.thickness <= 2, self.thickness, "(spacings)", "a value in (0, 2]")
-        check("contact.penalty", 0 < self.penalty <= 0.5, self.penalty, "(dimensionless)",
-               "a value in (0, 0.5] (stability of the penalty spring)")
-        check("contact.damping", 0 <= self.damping <= 1, self.damping, "(fraction of critical)",
-               "a value in [0, 1]")
+        require("contact.thickness", 0 < self.thickness <= 2, self.thickness, "(spacings)", "a value in (0, 2]")
+        require("contact.penalty", 0 < self.penalty <= 0.5, self.penalty, "(dimensionless)",
+                "a value in (0, 0.5] (stability of the penalty spring)")
+        require("contact.damping", 0 <= self.damping <= 1, self.damping, "(fraction of critical)",
+                "a value in [0, 1]")
 
 
 @dataclass(frozen=True)
@@ -188,15 +190,15 @@ class TimeConfig:
     vtk_interval: float = 0.0
 
     def __post_init__(self):
-        check("time.end", self.end > 0, self.end, "s", "a positive end time")
-        check("time.dt", self.dt >= 0, self.dt, "s", "a step >= 0 (0: automatic)")
-        check("time.max_steps", self.max_steps >= 0 and int(self.max_steps) == self.max_steps,
-               self.max_steps, "", "a whole number >= 0")
-        check("time.end", self.end <= 1.0, self.end, "s", "an end time in s up to 1 (an impact lasts "
-               "milliseconds; ms given?)")
-        check("time.output_interval", 0 < self.output_interval <= self.end, self.output_interval, "s",
-               "a positive interval up to time.end")
-        check("time.vtk_interval", self.vtk_interval >= 0, self.vtk_interval, "s", "an interval >= 0")
+        require("time.end", self.end > 0, self.end, "s", "a positive end time")
+        require("time.dt", self.dt >= 0, self.dt, "s", "a step >= 0 (0: automatic)")
+        require("time.max_steps", self.max_steps >= 0 and int(self.max_steps) == self.max_steps,
+                self.max_steps, "", "a whole number >= 0")
+        require("time.end", self.end <= 1.0, self.end, "s", "an end time in s up to 1 (an impact lasts "
+                "milliseconds; ms given?)")
+        require("time.output_interval", 0 < self.output_interval <= self.end, self.output_interval, "s",
+                "a positive interval up to time.end")
+        require("time.vtk_interval", self.vtk_interval >= 0, self.vtk_interval, "s", "an interval >= 0")
 
 
 @dataclass(frozen=True)
@@ -214,8 +216,8 @@ class ReportConfig:
             v = getattr(self, name)
             ok = v == [] or (len(v) == 3 and all(isinstance(a, (int, float)) and not isinstance(a, bool)
                                                  and math.isfinite(a) for a in v))
-            check(f"report.{name}", ok, v, "m" if name != "camera_up" else "", "[x, y, z] (or [] for automatic)")
-        check("report.frames", 6 <= self.frames <= 100, self.frames, "", "a number of frames in [6, 100]")
+            require(f"report.{name}", ok, v, "m" if name != "camera_up" else "", "[x, y, z] (or [] for automatic)")
+        require("report.frames", 6 <= self.frames <= 100, self.frames, "", "a number of frames in [6, 100]")
 
 
 @dataclass(frozen=True)
@@ -238,7 +240,7 @@ def _eos(data: dict, density: float):
     data = dict(data)
     kind = data.pop("kind", None)
     if kind not in EOS_CHOICES:
-        raise ValueError(f"projectile.eos.kind = {kind!r}: expected one of {EOS_CHOICES}")
+        fail("projectile.eos.kind", kind, "", f"one of {EOS_CHOICES}")
     data.setdefault("rho0", density)
     if is_number(data["rho0"]) and abs(data["rho0"] / density - 1) > RHO0_TOLERANCE:
         raise ValueError(f"projectile.eos.rho0 = {data['rho0']!r} kg/m^3: the bird starts at {density:.6g} "
@@ -260,7 +262,7 @@ def _strength(data: dict):
     data = dict(data)
     kind = data.pop("kind", "none")
     if kind not in STRENGTH_KINDS:
-        raise ValueError(f"projectile.strength.kind = {kind!r}: expected one of {sorted(STRENGTH_KINDS)}")
+        fail("projectile.strength.kind", kind, "", f"one of {sorted(STRENGTH_KINDS)}")
     return build(STRENGTH_KINDS[kind], data, "projectile.strength")
 
 

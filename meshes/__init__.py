@@ -6,18 +6,52 @@ volume, surface and point physical groups); :func:`load` accepts a built-in name
 """
 from __future__ import annotations
 
+import importlib
 import inspect
 import os
+import sys
+import types
+from typing import TYPE_CHECKING
 
-from .plates import bolted_plate, laminate, perimeter_holes, polycarbonate_plate, rigid_plate
-from .step_import import CAD_SUFFIXES, load_cad, step_panel
-from .target import TargetMesh, merge, read_msh, write_msh
-from .tube import tube
-from .windshield import windshield
+if TYPE_CHECKING:
+    from .target import TargetMesh
 
-BUILDERS = {"tube": tube, "bolted_plate": bolted_plate, "laminate": laminate,
-            "polycarbonate_plate": polycarbonate_plate, "rigid_plate": rigid_plate,
-            "windshield": windshield}
+# Loaded on first use (PEP 562), so that ``import meshes.validation``, which every package does,
+# loads neither Gmsh, meshio nor scipy: {name: the submodule defining it}.
+_LAZY = {"bolted_plate": "plates", "laminate": "plates", "perimeter_holes": "plates",
+         "polycarbonate_plate": "plates", "rigid_plate": "plates", "CAD_SUFFIXES": "step_import",
+         "load_cad": "step_import", "step_panel": "step_import", "TargetMesh": "target",
+         "merge": "target", "read_msh": "target", "write_msh": "target", "tube": "tube",
+         "windshield": "windshield"}
+_BUILDER_NAMES = ("tube", "bolted_plate", "laminate", "polycarbonate_plate", "rigid_plate", "windshield")
+
+
+def __getattr__(name):
+    if name == "BUILDERS":
+        value = {k: getattr(sys.modules[__name__], k) for k in _BUILDER_NAMES}
+    elif name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY) | {"BUILDERS"})
+
+
+class _Package(types.ModuleType):
+    """``meshes.tube`` and ``meshes.windshield`` stay the builder functions when the import system
+    binds the submodules of the same names to the package (as the eager imports had it)."""
+
+    def __setattr__(self, name, value):
+        if name in ("tube", "windshield") and isinstance(value, types.ModuleType):
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 def _coerce(value: str, default):
@@ -39,10 +73,11 @@ def _coerce(value: str, default):
 def build(name: str, **params) -> TargetMesh:
     """Build a built-in target by name; string parameter values are converted to the type of
     the builder's default (``--set key=value`` on the command line)."""
-    if name not in BUILDERS:
-        raise ValueError(f"target '{name}': unknown, expected one of {sorted(BUILDERS)} or a "
+    builders = sys.modules[__name__].BUILDERS
+    if name not in builders:
+        raise ValueError(f"target '{name}': unknown, expected one of {sorted(builders)} or a "
                          ".msh file")
-    fn = BUILDERS[name]
+    fn = builders[name]
     sig = inspect.signature(fn).parameters
     kw = {}
     for k, v in params.items():
@@ -61,6 +96,8 @@ def build(name: str, **params) -> TargetMesh:
 def load(name_or_path: str | os.PathLike, **params) -> TargetMesh:
     """A built-in target by name, a ``.msh`` file path, or a STEP/IGES panel (``step_panel``,
     ``params`` its thickness, frame_width, size, flip, units)."""
+    from .step_import import CAD_SUFFIXES, load_cad
+    from .target import read_msh
     s = os.fspath(name_or_path)
     if s.lower().endswith(CAD_SUFFIXES):
         return load_cad(s, **params)

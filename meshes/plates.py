@@ -17,7 +17,8 @@ import math
 
 import numpy as np
 
-from .target import MAX_LENGTH_M, TargetMesh, gmsh_session, gmsh_to_target
+from .target import TargetMesh, gmsh_session, gmsh_to_target
+from .validation import fail, length as _length, require
 
 
 def perimeter_holes(length: float, width: float, inset: float, per_side: int | None = None,
@@ -40,19 +41,15 @@ def _flat_target(name, length, width, layers, size, holes=(), hole_diameter=0.01
                  free_span=None, gasket=0.0, supports=(), support_diameter=0.04,
                  disc=False, gauges=None, info=None) -> TargetMesh:
     for k, v in (("length", length), ("width", width), ("size", size), *layers):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name}.{k} = {v} m: expected a positive length")
-        if v > MAX_LENGTH_M:
-            raise ValueError(f"{name}.{k} = {v} m: expected a length in m up to {MAX_LENGTH_M:g} (mm given?)")
-    if size > max(length, width):
-        raise ValueError(f"{name}.size = {size} m: expected an element size in m below the "
-                         f"plate's {max(length, width)} m (mm given?)")
+        _length(f"{name}.{k}", v)
+    require(f"{name}.size", size <= max(length, width), size, "m",
+            f"an element size in m below the plate's {max(length, width)} m (mm given?)")
     for lname, t in layers:
         if t >= max(length, width):
             raise ValueError(f"{name}.{lname} = {t} m: a layer thicker than the plate is long "
                              f"({max(length, width)} m), expected a thickness in m (mm given?)")
-    if free_span is not None and (free_span[0] >= length or free_span[1] >= width):
-        raise ValueError(f"{name}.free_span = {free_span} m: expected smaller than the plate")
+    require(f"{name}.free_span", free_span is None or (free_span[0] < length and free_span[1] < width),
+            free_span, "m", "smaller than the plate")
     r_h = hole_diameter / 2
     for x, y in holes:
         if abs(x) + r_h >= length / 2 or abs(y) + r_h >= width / 2:
@@ -226,8 +223,7 @@ def bolted_plate(length: float = 0.230, width: float = 0.230, thickness: float =
         hole_diameter = 0.006 if hole_diameter == 0.010 else hole_diameter
         size = 0.03 if size == 0.010 else size
     elif preset != "zhou2019":
-        raise ValueError(f"bolted_plate.preset = '{preset}': expected 'zhou2019' or "
-                         "'delsart2017'")
+        fail("bolted_plate.preset", preset, "", "'zhou2019' or 'delsart2017'")
     if holes == "zhou2019":
         holes = perimeter_holes(length, width, 0.020, per_side=3)
     elif holes == "delsart2017":
@@ -328,7 +324,7 @@ def rigid_plate(shape: str = "square", length: float = 0.5, thickness: float = 0
     elif shape == "square":
         n_cells = n_cells or 4
     else:
-        raise ValueError(f"rigid_plate.shape = '{shape}': expected 'square' or 'disc'")
+        fail("rigid_plate.shape", shape, "", "'square' or 'disc'")
     r = cell_radius if cell_radius is not None else length * (0.35 * 2 ** 0.5 if shape ==
                                                                "square" else 0.3)
     a0 = math.pi / 4 if shape == "square" else math.pi / 2

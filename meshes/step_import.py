@@ -30,7 +30,6 @@ panel, a frame strip that leaves no free span or takes no face.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -38,7 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .target import MAX_LENGTH_M, TargetMesh, gmsh_session
+from .target import TargetMesh, gmsh_session
+from .validation import fail, length
 from .windshield import _boundary_edges, frame_sides, panel_mesh
 
 CAD_SUFFIXES = (".step", ".stp", ".iges", ".igs")
@@ -67,16 +67,10 @@ class StepPanelConfig:
             raise ValueError(f"mesh file '{p}': empty (0 bytes), expected a STEP or IGES file with a surface "
                              "or solid")
         if self.units not in UNITS:
-            raise ValueError(f"mesh file '{p}': units = {self.units!r}: expected one of {sorted(UNITS)}")
+            fail(f"mesh file '{p}': units", self.units, "", f"one of {sorted(UNITS)}")
         for key in ("thickness", "frame_width", "size"):
-            v = getattr(self, key)
-            if v is None and key == "thickness":
-                continue
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"mesh file '{p}': {key} = {v} m: expected a positive length in m")
-            if v > MAX_LENGTH_M:
-                raise ValueError(f"mesh file '{p}': {key} = {v} m: expected a length in m up to "
-                                 f"{MAX_LENGTH_M:g} (mm given?)")
+            if key != "thickness" or self.thickness is not None:     # None: from a solid
+                length(f"mesh file '{p}': {key}", getattr(self, key))
 
 
 @contextlib.contextmanager

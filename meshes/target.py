@@ -22,7 +22,6 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-MAX_LENGTH_M = 20.0  # no bird-strike target dimension is larger: a larger one was given in mm
 
 # local faces of an 8-node hexahedron in Gmsh/VTK order, each ordered so that its normal
 # (p2 - p0) x (p3 - p1) points out of a positively oriented element

@@ -18,15 +18,8 @@ from __future__ import annotations
 
 import math
 
-from .target import MAX_LENGTH_M, TargetMesh, gmsh_session, gmsh_to_target, merge, mirrored_z
-
-
-def _check_positive(**kw):
-    for k, v in kw.items():
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"tube.{k} = {v} m: expected a positive length")
-        if v > MAX_LENGTH_M:
-            raise ValueError(f"tube.{k} = {v} m: expected a length in m up to {MAX_LENGTH_M:g} (mm given?)")
+from .target import TargetMesh, gmsh_session, gmsh_to_target, merge, mirrored_z
+from .validation import length as _length, require
 
 
 def tube(length: float = 6.0, outer_diameter: float = 0.080, wall: float = 0.002,
@@ -38,17 +31,15 @@ def tube(length: float = 6.0, outer_diameter: float = 0.080, wall: float = 0.002
     around, multiple of 4), ``axial_size`` [m], ``n_wall`` (elements through the wall),
     ``plate_layers`` (through the plate thickness) and ``plate_radial`` (tube wall to plate rim).
     """
-    _check_positive(length=length, outer_diameter=outer_diameter, wall=wall,
-                    axial_size=axial_size, gauge_distance=gauge_distance)
-    if end_plates:
-        _check_positive(plate_thickness=plate_thickness, plate_diameter=plate_diameter)
-        if plate_diameter <= outer_diameter:
-            raise ValueError(f"tube.plate_diameter = {plate_diameter} m: expected more than "
-                             f"the tube outer diameter {outer_diameter} m")
-    if wall >= outer_diameter / 2:
-        raise ValueError(f"tube.wall = {wall} m: expected less than the outer radius")
-    if n_circ < 8 or n_circ % 4:
-        raise ValueError(f"tube.n_circ = {n_circ}: expected a multiple of 4, at least 8")
+    for k, v in (("length", length), ("outer_diameter", outer_diameter), ("wall", wall),
+                 ("axial_size", axial_size), ("gauge_distance", gauge_distance),
+                 *((("plate_thickness", plate_thickness), ("plate_diameter", plate_diameter))
+                   if end_plates else ())):
+        _length(f"tube.{k}", v)
+    require("tube.plate_diameter", not end_plates or plate_diameter > outer_diameter, plate_diameter,
+            "m", f"more than the tube outer diameter {outer_diameter} m")
+    require("tube.wall", wall < outer_diameter / 2, wall, "m", "less than the outer radius")
+    require("tube.n_circ", n_circ >= 8 and n_circ % 4 == 0, n_circ, "", "a multiple of 4, at least 8")
     ro, ri = outer_diameter / 2, outer_diameter / 2 - wall
     n_ax = max(1, int(round(length / axial_size)))
     nq = n_circ // 4

@@ -44,17 +44,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .target import MAX_LENGTH_M, TargetMesh, _reorient
+from .target import TargetMesh, _reorient
+from .validation import length, require
 
 MAX_TILT_DEG = 60.0   # a panel's surface may turn at most this far from its mean plane
-
-
-def _positive_length(name: str, key: str, v) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name}.{key} = {v} m: expected a positive length in m")
-    if v > MAX_LENGTH_M:
-        raise ValueError(f"{name}.{key} = {v} m: expected a length in m up to {MAX_LENGTH_M:g} (mm given?)")
-    return float(v)
 
 
 @dataclass(frozen=True)
@@ -71,7 +64,7 @@ class WindshieldConfig:
     def __post_init__(self):
         n = "windshield"
         for key in ("span", "height", "radius_span", "radius_height", "thickness", "frame_width", "size"):
-            _positive_length(n, key, getattr(self, key))
+            length(f"{n}.{key}", getattr(self, key))
         smallest = min(self.span, self.height)
         if self.thickness >= smallest:
             raise ValueError(f"{n}.thickness = {self.thickness} m: a panel thicker than it is wide "
@@ -86,9 +79,8 @@ class WindshieldConfig:
         if 2 * self.frame_width >= smallest:
             raise ValueError(f"{n}.frame_width = {self.frame_width} m: leaves no free span, expected a "
                              f"frame strip narrower than half the panel ({smallest / 2} m)")
-        if self.size > smallest / 2:
-            raise ValueError(f"{n}.size = {self.size} m: expected an element size in m up to half the "
-                             f"panel's {smallest} m (mm given?)")
+        require(f"{n}.size", self.size <= smallest / 2, self.size, "m",
+                f"an element size in m up to half the panel's {smallest} m (mm given?)")
 
     def surface_z(self, x, y):
         """Height of the outer surface [m] at (x, y) [m]."""

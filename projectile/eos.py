@@ -31,12 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from meshes.validation import number
+
 POLYNOMIAL, MURNAGHAN, MG_USUP, MG_LSDYNA = 0, 1, 2, 3
-
-
-def _positive(name, value, unit, what="a positive value"):
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} = {value!r} {unit}: expected {what}")
 
 
 @dataclass(frozen=True)
@@ -53,8 +50,8 @@ class Polynomial:
     eos_id = POLYNOMIAL
 
     def __post_init__(self):
-        _positive("projectile.eos.rho0", self.rho0, "kg/m^3")
-        _positive("projectile.eos.C1", self.C1, "Pa", "a positive bulk modulus")
+        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
+        number("projectile.eos.C1", self.C1, "Pa", "a positive bulk modulus", lambda v: v > 0)
 
     def params(self):
         return np.array([self.rho0, self.C0, self.C1, self.C2, self.C3, self.C4, self.C5, self.C6])
@@ -67,7 +64,7 @@ class Polynomial:
     @classmethod
     def cubic_from_usup(cls, rho0, c0, k):
         """Cubic polynomial matching the shock Hugoniot Us = c0 + k Up to third order in mu."""
-        _positive("projectile.eos.c0", c0, "m/s", "a positive sound speed")
+        number("projectile.eos.c0", c0, "m/s", "a positive sound speed", lambda v: v > 0)
         c1 = rho0 * c0 * c0
         return cls(rho0=rho0, C1=c1, C2=(2 * k - 1) * c1, C3=(k - 1) * (3 * k - 1) * c1)
 
@@ -81,9 +78,10 @@ class Murnaghan:
     eos_id = MURNAGHAN
 
     def __post_init__(self):
-        _positive("projectile.eos.rho0", self.rho0, "kg/m^3")
-        _positive("projectile.eos.k0", self.k0, "Pa")
-        _positive("projectile.eos.gamma", self.gamma, "(dimensionless)")
+        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
+        number("projectile.eos.k0", self.k0, "Pa", "a positive bulk modulus", lambda v: v > 0)
+        number("projectile.eos.gamma", self.gamma, "(dimensionless)", "a positive exponent",
+               lambda v: v > 0)
 
     def params(self):
         return np.array([self.rho0, self.k0, self.gamma])
@@ -99,10 +97,9 @@ class MieGruneisenUsUp:
     eos_id = MG_USUP
 
     def __post_init__(self):
-        _positive("projectile.eos.rho0", self.rho0, "kg/m^3")
-        _positive("projectile.eos.c0", self.c0, "m/s", "a positive sound speed")
-        if self.s < 0:
-            raise ValueError(f"projectile.eos.s = {self.s!r} (dimensionless): expected s >= 0")
+        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
+        number("projectile.eos.c0", self.c0, "m/s", "a positive sound speed", lambda v: v > 0)
+        number("projectile.eos.s", self.s, "(dimensionless)", "s >= 0", lambda v: v >= 0)
 
     def params(self):
         return np.array([self.rho0, self.c0, self.s, self.Gamma0])
@@ -121,8 +118,8 @@ class MieGruneisen:
     eos_id = MG_LSDYNA
 
     def __post_init__(self):
-        _positive("projectile.eos.rho0", self.rho0, "kg/m^3")
-        _positive("projectile.eos.C", self.C, "m/s", "a positive sound speed")
+        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
+        number("projectile.eos.C", self.C, "m/s", "a positive sound speed", lambda v: v > 0)
 
     def params(self):
         return np.array([self.rho0, self.C, self.S1, self.S2, self.S3, self.gamma0, self.a])

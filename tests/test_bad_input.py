@@ -39,7 +39,7 @@ def error_of(capsys, *argv):
     (["projectile.density=nan"], "projectile.density = nan: expected a finite number"),
     (["time.output_interval=inf"], "time.output_interval = inf: expected a finite number"),
     (["contact.damping=nan"], "contact.damping = nan: expected a finite number"),
-    (["projectile.count=1e9"], "projectile.count = 1000000000.0: expected a whole number"),
+    (["projectile.count=1e9"], "projectile.count = 1e+09: expected a whole number"),
     # a section replaced by a value
     (["projectile=5"], "--set projectile = 5: projectile is a section, expected a value for one of its keys"),
     (["projectile.eos=linear"], "--set projectile.eos = 'linear': projectile.eos is a section"),

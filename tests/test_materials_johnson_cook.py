@@ -91,13 +91,13 @@ def test_johnson_plastic_work_non_negative_cyclic():
 
 
 @pytest.mark.parametrize("field,value,match", [
-    ("A", -1.0, r"JohnsonCook\.A = -1 Pa: expected"),
+    ("A", -1.0, r"JohnsonCook\.A = -1\.0 Pa: expected"),
     ("E", None, r"JohnsonCook\.E is missing"),
-    ("n", 0.0, r"JohnsonCook\.n = 0 -"),
+    ("n", 0.0, r"JohnsonCook\.n = 0\.0 -"),
     ("nu", 0.5, r"JohnsonCook\.nu = 0.5 -"),
     ("C", -0.01, r"JohnsonCook\.C = -0.01 -"),
-    ("eps_dot0", 0.0, r"JohnsonCook\.eps_dot0 = 0 1/s"),
-    ("T_melt", 200.0, r"JohnsonCook\.T_melt = 200 K"),
+    ("eps_dot0", 0.0, r"JohnsonCook\.eps_dot0 = 0\.0 1/s"),
+    ("T_melt", 200.0, r"JohnsonCook\.T_melt = 200\.0 K"),
     ("rho", float("nan"), r"JohnsonCook\.rho = nan kg/m\^3"),
 ])
 def test_johnson_bad_input(field, value, match):

@@ -111,12 +111,12 @@ def test_mooney_small_strain_moduli_and_inversion():
 
 
 @pytest.mark.parametrize("kw,match", [
-    (dict(C10=-1.0), r"MooneyRivlin\.C10 = -1 Pa"),
+    (dict(C10=-1.0), r"MooneyRivlin\.C10 = -1\.0 Pa"),
     (dict(C01=None), r"MooneyRivlin\.C01 is missing"),
-    (dict(C10=0.0, C01=0.0), r"MooneyRivlin\.C10 \+ C01 = 0 Pa"),
-    (dict(K=0.0), r"MooneyRivlin\.K = 0 Pa"),
+    (dict(C10=0.0, C01=0.0), r"MooneyRivlin\.C10 \+ C01 = 0\.0 Pa"),
+    (dict(K=0.0), r"MooneyRivlin\.K = 0\.0 Pa"),
     (dict(nu=0.5), r"MooneyRivlin\.nu = 0\.5 -"),
-    (dict(rho=-1060.0), r"MooneyRivlin\.rho = -1060 kg/m\^3"),
+    (dict(rho=-1060.0), r"MooneyRivlin\.rho = -1060\.0 kg/m\^3"),
 ])
 def test_mooney_bad_input(kw, match):
     with pytest.raises(ValueError, match=match) as e:

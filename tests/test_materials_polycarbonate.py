@@ -88,7 +88,7 @@ def test_polycarbonate_plastic_work_and_dissipation_non_negative_cyclic():
 
 
 @pytest.mark.parametrize("kw,match", [
-    (dict(failure_strain=0.0), r"PlasticKinematic\.failure_strain = 0 -: expected a positive"),
+    (dict(failure_strain=0.0), r"PlasticKinematic\.failure_strain = 0\.0 -: expected a positive"),
     (dict(failure_strain=None), r"PlasticKinematic\.failure_strain is missing"),
     (dict(sigma_y=-60e6), r"PlasticKinematic\.sigma_y = -6e\+07 Pa"),
     (dict(E_t=3.2e9), r"PlasticKinematic\.E_t = 3\.2e\+09 Pa: expected a tangent modulus in \[0, E"),

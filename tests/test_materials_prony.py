@@ -77,13 +77,13 @@ def test_prony_bulk_from_poisson_and_time_step_modulus():
 @pytest.mark.parametrize("kw,match", [
     (dict(g=(0.6, 0.5), tau=(1e-3, 1.0)), r"Prony\.g sums to 1\.1 \(-\): expected the Prony weights"),
     (dict(g=(0.6, 0.3), tau=(1e-3, 1.0), g_inf=0.2), r"Prony\.g_inf = 0\.2 -: expected"),
-    (dict(g=(0.5, 0.3), tau=(1e-3, -1.0)), r"Prony\.tau\[1\] = -1 s"),
+    (dict(g=(0.5, 0.3), tau=(1e-3, -1.0)), r"Prony\.tau\[1\] = -1\.0 s"),
     (dict(g=(0.5, -0.1), tau=(1e-3, 1.0)), r"Prony\.g\[1\] = -0\.1 -"),
     (dict(g=(0.5, 0.3), tau=(1e-3,)), r"Prony\.tau has 1 entries"),
     (dict(G0=None), r"Prony\.G0 is missing: expected .* in Pa"),
     (dict(G0=-1e9), r"Prony\.G0 = -1e\+09 Pa"),
     (dict(K=None, nu=0.5), r"Prony\.nu = 0\.5 -"),
-    (dict(K=-1.0), r"Prony\.K = -1 Pa"),
+    (dict(K=-1.0), r"Prony\.K = -1\.0 Pa"),
 ])
 def test_prony_bad_input(kw, match):
     with pytest.raises(ValueError, match=match) as e:

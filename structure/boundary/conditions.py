@@ -18,20 +18,13 @@ xi = alpha / (2 omega) + beta omega / 2.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-
-def _positive(owner, field, val, unit, allow_zero=False):
-    ok = isinstance(val, (int, float)) and math.isfinite(val) and (val >= 0 if allow_zero
-                                                                      else val > 0)
-    if not ok:
-        raise ValueError(f"{owner}.{field} = {val} {unit}: expected a "
-                         f"{'non-negative' if allow_zero else 'positive'} value")
+from meshes.validation import number, require
 
 
 @dataclass(frozen=True)
@@ -41,9 +34,8 @@ class Fixed:
     components: str = "xyz"
 
     def __post_init__(self):
-        if not self.components or set(self.components) - set("xyz"):
-            raise ValueError(f"fixed.components = '{self.components}': expected letters of "
-                             "'xyz'")
+        require("fixed.components", self.components and not set(self.components) - set("xyz"),
+                self.components, "", "letters of 'xyz'")
 
 
 @dataclass(frozen=True)
@@ -55,9 +47,9 @@ class Tie:
     shear_stiffness: float | None = None   # [Pa/m], default: equal to ``stiffness``
 
     def __post_init__(self):
-        _positive("tie", "stiffness", self.stiffness, "Pa/m")
+        number("tie.stiffness", self.stiffness, "Pa/m", "a positive stiffness", lambda v: v > 0)
         if self.shear_stiffness is not None:
-            _positive("tie", "shear_stiffness", self.shear_stiffness, "Pa/m")
+            number("tie.shear_stiffness", self.shear_stiffness, "Pa/m", "a positive stiffness", lambda v: v > 0)
 
 
 @dataclass(frozen=True)
@@ -69,10 +61,9 @@ class Spring:
     normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
     def __post_init__(self):
-        _positive("spring", "k_normal", self.k_normal, "N/m")
-        _positive("spring", "k_shear", self.k_shear, "N/m", allow_zero=True)
-        if not np.linalg.norm(self.normal) > 0:
-            raise ValueError(f"spring.normal = {self.normal}: expected a non-zero vector")
+        number("spring.k_normal", self.k_normal, "N/m", "a positive stiffness", lambda v: v > 0)
+        number("spring.k_shear", self.k_shear, "N/m", "a stiffness >= 0", lambda v: v >= 0)
+        require("spring.normal", np.linalg.norm(self.normal) > 0, self.normal, "", "a non-zero vector")
 
 
 
@@ -83,8 +74,8 @@ class Rayleigh:
     beta: float = 0.0    # [s]
 
     def __post_init__(self):
-        _positive("damping", "alpha", self.alpha, "1/s", allow_zero=True)
-        _positive("damping", "beta", self.beta, "s", allow_zero=True)
+        number("damping.alpha", self.alpha, "1/s", "a value >= 0", lambda v: v >= 0)
+        number("damping.beta", self.beta, "s", "a value >= 0", lambda v: v >= 0)
 
 
 def quad_geometry(X, quads):

@@ -38,7 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import IsotropicElastic, check_value, elastic_increment, kinematics, point_kernels, rotate_voigt
+from meshes.validation import number
+
+from .material_point import IsotropicElastic, elastic_increment, kinematics, point_kernels, rotate_voigt
 
 N_HISTORY = 4
 _OWNER = "JohnsonCook"
@@ -62,7 +64,7 @@ class JohnsonCook(IsotropicElastic):
 
     def __post_init__(self):
         pos = lambda v: v > 0  # noqa: E731
-        c = lambda *a: check_value(_OWNER, *a)  # noqa: E731
+        c = lambda name, *a: number(f"{_OWNER}.{name}", *a)  # noqa: E731
         c("E", self.E, "Pa", "a positive Young's modulus", pos)
         c("nu", self.nu, "-", "a Poisson's ratio in (-1, 0.5)", lambda v: -1.0 < v < 0.5)
         c("rho", self.rho, "kg/m^3", "a positive density", pos)

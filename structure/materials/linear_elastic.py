@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from meshes.validation import number
+
 
 @dataclass(frozen=True)
 class ElasticMaterial:
@@ -23,14 +25,10 @@ class ElasticMaterial:
     name: str = "elastic"
 
     def __post_init__(self):
-        for field, val, unit, what in (("E", self.E, "Pa", "a positive Young's modulus"),
-                                       ("rho", self.rho, "kg/m^3", "a positive density")):
-            if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
-                raise ValueError(f"material '{self.name}'.{field} = {val} {unit}: expected "
-                                 f"{what}")
-        if not (isinstance(self.nu, (int, float)) and -1.0 < self.nu < 0.5):
-            raise ValueError(f"material '{self.name}'.nu = {self.nu} (-): expected a Poisson "
-                             "ratio in (-1, 0.5)")
+        own = f"material '{self.name}'"
+        number(f"{own}.E", self.E, "Pa", "a positive Young's modulus", lambda v: v > 0)
+        number(f"{own}.rho", self.rho, "kg/m^3", "a positive density", lambda v: v > 0)
+        number(f"{own}.nu", self.nu, "(-)", "a Poisson ratio in (-1, 0.5)", lambda v: -1.0 < v < 0.5)
 
     @property
     def lame(self) -> tuple[float, float]:

@@ -95,21 +95,6 @@ def point_kernels(cls, update, update_batch) -> None:
     cls.update_batch = staticmethod(update_batch)
 
 
-# ----------------------------------------------------------------------------- validation
-def check_value(owner: str, name: str, value, unit: str, expected: str, ok) -> float:
-    """Return ``value`` as float or raise a one-line ValueError naming field, unit and expectation.
-
-    ``ok`` is a predicate on the float; None, NaN, bools and non-numbers are rejected first."""
-    if value is None:
-        raise ValueError(f"{owner}.{name} is missing: expected {expected} in {unit}")
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{owner}.{name} = {value!r}: expected a number, {expected} in {unit}")
-    v = float(value)
-    if math.isnan(v) or not ok(v):
-        raise ValueError(f"{owner}.{name} = {v:g} {unit}: expected {expected}")
-    return v
-
-
 # ----------------------------------------------------------------------------- Voigt helpers
 def from_voigt(v: np.ndarray) -> np.ndarray:
     """Voigt (..., 6) -> symmetric 3x3 tensor(s) (..., 3, 3)."""

@@ -27,7 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import WaveSpeed, check_value, point_kernels
+from meshes.validation import fail, number
+
+from .material_point import WaveSpeed, point_kernels
 
 N_HISTORY = 1
 _OWNER = "MooneyRivlin"
@@ -43,12 +45,12 @@ class MooneyRivlin(WaveSpeed):
     rho: float | None = None     # density, kg/m^3
 
     def __post_init__(self):
-        c = lambda *a: check_value(_OWNER, *a)  # noqa: E731
+        c = lambda name, *a: number(f"{_OWNER}.{name}", *a)  # noqa: E731
         c("C10", self.C10, "Pa", "C10 >= 0", lambda v: v >= 0)
         c("C01", self.C01, "Pa", "C01 >= 0", lambda v: v >= 0)
         if self.C10 + self.C01 <= 0:
-            raise ValueError(f"{_OWNER}.C10 + C01 = {self.C10 + self.C01:g} Pa: expected a "
-                             "positive initial shear modulus 2 (C10 + C01)")
+            fail(f"{_OWNER}.C10 + C01", self.C10 + self.C01, "Pa",
+                 "a positive initial shear modulus 2 (C10 + C01)")
         c("K", self.K, "Pa", "a positive bulk modulus", lambda v: v > 0)
         c("rho", self.rho, "kg/m^3", "a positive density", lambda v: v > 0)
 
@@ -59,8 +61,7 @@ class MooneyRivlin(WaveSpeed):
         K (Pa) or, if given, from Poisson's ratio nu; default K = 2000 (C10 + C01) (assumed)."""
         C10, C01 = 0.69e6, 0.17e6
         if K is None and nu is not None:
-            nu = check_value(_OWNER, "nu", nu, "-", "a Poisson's ratio in (-1, 0.5)",
-                             lambda v: -1.0 < v < 0.5)
+            nu = number(f"{_OWNER}.nu", nu, "-", "a Poisson's ratio in (-1, 0.5)", lambda v: -1.0 < v < 0.5)
             mu = 2.0 * (C10 + C01)
             K = 2.0 * mu * (1.0 + nu) / (3.0 * (1.0 - 2.0 * nu))
         kw = dict(C10=C10, C01=C01, K=2000.0 * (C10 + C01) if K is None else K, rho=1060.0)

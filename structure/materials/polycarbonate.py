@@ -42,7 +42,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import IsotropicElastic, check_value, elastic_increment, kinematics, point_kernels, rotate_voigt
+from meshes.validation import number
+
+from .material_point import IsotropicElastic, elastic_increment, kinematics, point_kernels, rotate_voigt
 
 N_HISTORY = 11
 FAILED = 3                     # hist column of the failed flag
@@ -62,7 +64,7 @@ class PlasticKinematic(IsotropicElastic):
     localisation_strain: float = 0.0      # strain reached before the strain localises, -
 
     def __post_init__(self):
-        c = lambda *a: check_value(_OWNER, *a)  # noqa: E731
+        c = lambda name, *a, **kw: number(f"{_OWNER}.{name}", *a, **kw)  # noqa: E731
         c("E", self.E, "Pa", "a positive Young's modulus", lambda v: v > 0)
         c("nu", self.nu, "-", "a Poisson's ratio in (-1, 0.5)", lambda v: -1.0 < v < 0.5)
         c("rho", self.rho, "kg/m^3", "a positive density", lambda v: v > 0)
@@ -72,10 +74,9 @@ class PlasticKinematic(IsotropicElastic):
         c("beta", self.beta, "-", "a hardening parameter in [0, 1] (0 kinematic, 1 isotropic)",
           lambda v: 0 <= v <= 1)
         c("failure_strain", self.failure_strain, "-",
-          "a positive effective plastic failure strain (inf for none)", lambda v: v > 0)
+          "a positive effective plastic failure strain (inf for none)", lambda v: v > 0, finite=False)
         c("failure_size", self.failure_size, "m",
-          "a reference element size of the failure strain (0: no regularisation)",
-          lambda v: 0 <= v < math.inf)
+          "a reference element size of the failure strain (0: no regularisation)", lambda v: v >= 0)
         c("localisation_strain", self.localisation_strain, "-",
           f"a strain in [0, failure_strain = {self.failure_strain:g})",
           lambda v: 0 <= v < self.failure_strain)

@@ -32,7 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .material_point import WaveSpeed, check_value, kinematics, point_kernels, rotate_voigt
+from meshes.validation import fail, number
+
+from .material_point import WaveSpeed, kinematics, point_kernels, rotate_voigt
 
 _OWNER = "Prony"
 
@@ -56,22 +58,22 @@ class Prony(WaveSpeed):
     nu: float | None = None          # Poisson's ratio used when K is None, -
 
     def __post_init__(self):
-        c = lambda *a: check_value(_OWNER, *a)  # noqa: E731
+        c = lambda name, *a: number(f"{_OWNER}.{name}", *a)  # noqa: E731
         c("G0", self.G0, "Pa", "a positive shear modulus", lambda v: v > 0)
         c("rho", self.rho, "kg/m^3", "a positive density", lambda v: v > 0)
         for name in ("g", "tau"):
             v = getattr(self, name)
             if v is None or (hasattr(v, "__len__") and len(v) == 0):
-                raise ValueError(f"{_OWNER}.{name} is missing: expected a non-empty sequence")
+                fail(f"{_OWNER}.{name}", None, "", "a non-empty sequence")
             if isinstance(v, str) or not hasattr(v, "__len__"):
-                raise ValueError(f"{_OWNER}.{name} = {v!r}: expected a sequence, one per term")
+                fail(f"{_OWNER}.{name}", v, "", "a sequence, one per term")
         if len(self.g) != len(self.tau):
             raise ValueError(f"{_OWNER}.tau has {len(self.tau)} entries: expected one per weight "
                              f"g ({len(self.g)})")
         object.__setattr__(self, "g", tuple(c(f"g[{i}]", v, "-", "a weight g_i >= 0",
                                               lambda v: v >= 0) for i, v in enumerate(self.g)))
         object.__setattr__(self, "tau", tuple(
-            c(f"tau[{i}]", v, "s", "a positive finite relaxation time", lambda v: 0 < v < math.inf)
+            c(f"tau[{i}]", v, "s", "a positive relaxation time", lambda v: v > 0)
             for i, v in enumerate(self.tau)))
         total = sum(self.g)
         if total > 1.0 + 1e-12:
