@@ -23,6 +23,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from meshes.validation import require
+
 from . import config
 from . import threads as numba_threads
 from .config import CaseConfig
@@ -61,8 +63,7 @@ def run(case: Case, out, progress=True, report=False, checkpoint_interval=None, 
     not complete raises (``projectile.solver.Divergence``, ``coupling.run.Interrupted``) after
     writing its outputs; ``load_result(out)`` reads them."""
     from .run import run_case
-    if not isinstance(case, Case):
-        raise ValueError(f"case = {case!r}: expected a Case from api.load_case")
+    require("case", isinstance(case, Case), case, "", "a Case from api.load_case")
     if threads is not None:
         numba_threads.apply(threads)
     run_case(case.config, case.raw, Path(out), progress=progress, snapshots=report,

@@ -26,6 +26,8 @@ from pathlib import Path
 
 import cloudpickle
 
+from meshes.validation import number, require
+
 from .build import warm_kernels
 from .config import apply_sets, case_from_dict
 from .finish import VERSION, started
@@ -36,10 +38,8 @@ RESUMABLE_KEYS = ("time.end", "time.max_steps")
 
 
 def check_interval(interval: float) -> float:
-    if not (isinstance(interval, (int, float)) and math.isfinite(interval) and interval > 0):
-        raise ValueError(f"--checkpoint-interval = {interval!r} s: expected a positive, finite interval "
-                         "of simulated time")
-    return float(interval)
+    return number("--checkpoint-interval", interval, "s", "a positive, finite interval of simulated time",
+                  lambda v: 0 < v < math.inf, finite=False)   # inf: this message, not "a finite number, ..."
 
 
 class Checkpoints:
@@ -105,9 +105,8 @@ def prepare_resume(folder, sets=(), checkpoint_interval: float | None = None):
     raw = apply_sets(run.raw, sets)
     cfg = case_from_dict(raw)
     st = run.solver.state
-    if cfg.time.end <= st.t:
-        raise ValueError(f"time.end = {cfg.time.end:g} s: expected an end time after the checkpoint's "
-                         f"t = {st.t:.6g} s")
+    require("time.end", cfg.time.end > st.t, cfg.time.end, "s",
+            f"an end time after the checkpoint's t = {st.t:.6g} s")
     run.cfg = run.recorder.cfg = cfg
     run.raw = raw
     if checkpoint_interval is not None:

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from meshes.validation import number, require
+
 SHAPES = ("capsule", "cylinder", "sphere")
 FITS = ("length", "scale", "density")
 MIN_PARTICLES = 100          # about five particles across the diameter of an L/D = 2 bird
@@ -40,30 +42,22 @@ class BirdGeometry:
     fit: str = ""
 
     def __post_init__(self):
-        if self.shape not in SHAPES:
-            raise ValueError(f"projectile.shape = {self.shape!r}: expected one of {list(SHAPES)}")
-        if self.fit not in FITS + ("",):
-            raise ValueError(f"projectile.fit = {self.fit!r}: expected one of {list(FITS)}")
+        require("projectile.shape", self.shape in SHAPES, self.shape, "", f"one of {list(SHAPES)}")
+        require("projectile.fit", self.fit in FITS + ("",), self.fit, "", f"one of {list(FITS)}")
         for name, unit in (("mass", "kg"), ("density", "kg/m^3"), ("diameter", "m"), ("length", "m")):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"projectile.{name} = {v!r} {unit}: expected a positive value")
-        if self.count < 0 or int(self.count) != self.count:
-            raise ValueError(f"projectile.count = {self.count!r}: expected a positive particle count")
-        if 0 < self.count < MIN_PARTICLES:
-            raise ValueError(f"projectile.count = {self.count!r}: expected at least {MIN_PARTICLES} particles "
-                             "(about five across the bird's diameter)")
-        if not (isinstance(self.spacing, (int, float)) and self.spacing >= 0):
-            raise ValueError(f"projectile.spacing = {self.spacing!r} m: expected a positive spacing")
-        if self.count == 0 and self.spacing <= 0:
-            raise ValueError(f"projectile.spacing = {self.spacing!r} m: expected a positive spacing "
-                             "(or a particle count in projectile.count)")
+            number(f"projectile.{name}", getattr(self, name), unit, "a positive value", lambda v: v > 0)
+        number("projectile.count", self.count, "", "a positive whole particle count (or 0 with a "
+               "projectile.spacing)", lambda v: v >= 0 and v.is_integer())
+        require("projectile.count", not 0 < self.count < MIN_PARTICLES, self.count, "",
+                f"at least {MIN_PARTICLES} particles (about five across the bird's diameter)")
+        number("projectile.spacing", self.spacing, "m", "a positive spacing", lambda v: v >= 0)
+        require("projectile.spacing", self.count > 0 or self.spacing > 0, self.spacing, "m",
+                "a positive spacing (or a particle count in projectile.count)")
         if self.count > 0 and self.spacing > 0:
             raise ValueError("projectile.count / projectile.spacing: expected exactly one of a positive "
                              f"particle count or a positive spacing [m] (got {self.count}, {self.spacing})")
-        if not 100.0 <= self.density <= 5000.0:
-            raise ValueError(f"projectile.density = {self.density!r} kg/m^3: expected a bird-substitute "
-                             "density in kg/m^3 (100 to 5000; gelatine 950-1090), not g/cm^3")
+        require("projectile.density", 100.0 <= self.density <= 5000.0, self.density, "kg/m^3",
+                "a bird-substitute density in kg/m^3 (100 to 5000; gelatine 950-1090), not g/cm^3")
         implied = self.mass / shape_volume(self.shape, self.diameter, self.length)
         if self.shape != "sphere" and not 1 / 3 <= implied / self.density <= 3:  # a sphere: d from m
             raise ValueError(f"projectile.mass = {self.mass!r} kg: with diameter {self.diameter} m and length "

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from meshes.validation import number
+
 NONE, FLUID, IEPH = 0, 1, 2
 
 
@@ -40,8 +42,7 @@ class Fluid:
     model_id = FLUID
 
     def __post_init__(self):
-        if not self.viscosity >= 0:
-            raise ValueError(f"projectile.strength.viscosity = {self.viscosity!r} Pa s: expected >= 0")
+        number("projectile.strength.viscosity", self.viscosity, "Pa s", "a viscosity >= 0", lambda v: v >= 0)
 
     def params(self):
         return np.array([self.viscosity, 0.0, 0.0])
@@ -56,14 +57,12 @@ class ElasticPlasticHydro:
     model_id = IEPH
 
     def __post_init__(self):
-        if not self.shear_modulus > 0:
-            raise ValueError(f"projectile.strength.shear_modulus = {self.shear_modulus!r} Pa: "
-                             "expected a positive shear modulus")
-        if not self.yield_stress >= 0:
-            raise ValueError(f"projectile.strength.yield_stress = {self.yield_stress!r} Pa: expected >= 0")
-        if not self.hardening_modulus >= 0:
-            raise ValueError(f"projectile.strength.hardening_modulus = {self.hardening_modulus!r} Pa: "
-                             "expected >= 0")
+        number("projectile.strength.shear_modulus", self.shear_modulus, "Pa", "a positive shear modulus",
+               lambda v: v > 0)
+        number("projectile.strength.yield_stress", self.yield_stress, "Pa", "a yield stress >= 0",
+               lambda v: v >= 0)
+        number("projectile.strength.hardening_modulus", self.hardening_modulus, "Pa",
+               "a hardening modulus >= 0", lambda v: v >= 0)
 
     def params(self):
         return np.array([self.shear_modulus, self.yield_stress, self.hardening_modulus])

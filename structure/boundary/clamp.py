@@ -36,6 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from meshes.validation import number
+
 from .conditions import tributary_area
 
 ELASTIC_SLIP = 0.005            # stick length / element length (Abaqus's default)
@@ -54,16 +56,16 @@ class ClampSpec:
     bolt_modulus: float = 210e9
 
     def __post_init__(self):
-        def need(name, ok, unit, what):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and ok(v)):
-                raise ValueError(f"target.clamp.{name} = {v!r} {unit}: expected {what}")
-        need("friction_coefficient", lambda v: v > 0, "-", "a positive friction coefficient")
-        need("bolt_torque", lambda v: v > 0, "N m", "a positive tightening torque (the preload T / (K d))")
-        need("bolt_diameter", lambda v: v > 0, "m", "a positive bolt diameter")
-        need("nut_factor", lambda v: v > 0, "-", "a positive nut factor (0.2 dry steel)")
-        need("hole_clearance", lambda v: v >= 0, "m", "a radial clearance >= 0")
-        need("bolt_modulus", lambda v: v > 0, "Pa", "a positive Young's modulus of the bolt")
+        n = "target.clamp"
+        number(f"{n}.friction_coefficient", self.friction_coefficient, "-", "a positive friction coefficient",
+               lambda v: v > 0)
+        number(f"{n}.bolt_torque", self.bolt_torque, "N m", "a positive tightening torque (the preload "
+               "T / (K d))", lambda v: v > 0)
+        number(f"{n}.bolt_diameter", self.bolt_diameter, "m", "a positive bolt diameter", lambda v: v > 0)
+        number(f"{n}.nut_factor", self.nut_factor, "-", "a positive nut factor (0.2 dry steel)", lambda v: v > 0)
+        number(f"{n}.hole_clearance", self.hole_clearance, "m", "a radial clearance >= 0", lambda v: v >= 0)
+        number(f"{n}.bolt_modulus", self.bolt_modulus, "Pa", "a positive Young's modulus of the bolt",
+               lambda v: v > 0)
 
     @property
     def preload(self) -> float:
