@@ -3,7 +3,8 @@
 Times scipy's CSR kernel (serial; what ``K @ x`` runs), scipy's BSR kernel, and the step's own
 ``structure.stepping.kernels.block_matvec`` (numba, parallel over K's 3 x 3 node blocks) on one
 and two threads, on the K of a built-in case's target (default the [Zhou2019] laminate: 66 945
-DOFs, 5.9 M non-zeros). Each checks against ``K @ x`` first; rounds alternate the kernels and
+DOFs, 5.9 M non-zeros), and what the step multiplies now: the linear-elastic Hex2 regions
+matrix-free (``structure.discretisation.matrix_free``) plus the rest of K in blocks. Each checks against ``K @ x`` first; rounds alternate the kernels and
 the medians and ranges are printed side by side, with the peak resident memory.
 
     python benchmarks/bench_block_matvec.py [--case zhou2019_laminate_gelatine_128ms] [--rounds 5] [--calls 40]
@@ -30,8 +31,12 @@ def main():
     ap.add_argument("--calls", type=int, default=40)
     a = ap.parse_args()
     s = build_target(load_case(a.case, [])[0]).structure
-    K, B = s.K, s.K_blocks
-    print(f"{a.case}: K {K.shape[0]} DOFs, {K.nnz} non-zeros, {B.nnz // 9} blocks (fill {B.nnz / K.nnz:.4f})")
+    K = s.K
+    B = K.tobsr(blocksize=(3, 3))
+    B.sort_indices()
+    R = s.K_blocks                                   # the rest of K, beside the matrix-free regions
+    print(f"{a.case}: K {K.shape[0]} DOFs, {K.nnz} non-zeros, {B.nnz // 9} blocks (fill {B.nnz / K.nnz:.4f}); "
+          f"matrix-free regions {s.matrix_free.regions if s.matrix_free else []}, the rest {R.nnz // 9} blocks")
     x = np.random.default_rng(0).standard_normal(K.shape[0])
     zero, y, ref = np.zeros_like(x), np.zeros_like(x), K @ x
     flat = B.data.reshape(-1)
@@ -47,8 +52,14 @@ def main():
     def blocks():
         block_matvec(B.indptr, B.indices, B.data, x, zero, 0.0, y)
 
+    def step_product():
+        block_matvec(R.indptr, R.indices, R.data, x, zero, 0.0, y)
+        if s.matrix_free is not None:
+            s.matrix_free.add_product(x, y)
+
+    two = min(2, numba.config.NUMBA_NUM_THREADS)
     kernels = [("scipy CSR", scipy_csr, 1), ("scipy BSR", scipy_bsr, 1), ("block_matvec", blocks, 1),
-               ("block_matvec", blocks, min(2, numba.config.NUMBA_NUM_THREADS))]
+               ("block_matvec", blocks, two), ("matrix-free", step_product, 1), ("matrix-free", step_product, two)]
     for name, f, _ in kernels:
         f()
         assert np.abs(y - ref).max() <= 1e-12 * np.abs(ref).max(), name

@@ -29,7 +29,7 @@ import numpy as np
 
 import baseline
 from structure import LargeDeformation, Structure
-from structure.discretisation import element_loop
+from structure.discretisation import column_pass, element_loop
 
 BASELINE_REV = "ec4455f"          # the unfused loop: F pass, update_batch, P pass, serial scatter
 GOAL = 10e6
@@ -123,10 +123,7 @@ def main():
         for k in range(a.steps):                         # the new loop's parts
             u = u_at(k0 + k)
             t = [time.perf_counter()]
-            element_loop.fused_forces(
-                (c.material_id, c.params, element_loop.step_work(c.material_id, c.params, dt)),
-                (c.conn, c.G, c.GT, c.M, c.w, c.alive), u, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe,
-                max(1, element_loop.CHUNKS_PER_THREAD * th))
+            column_pass.element_pass(c, u, dt) if c.columns else element_loop.fused_pass(c, u, dt)
             t.append(time.perf_counter())
             element_loop.scatter(c.conn, c._fe, c.alive, f)
             t.append(time.perf_counter())
@@ -135,8 +132,7 @@ def main():
                 if ci is not c:
                     ci.add_force(u, f, dt, f)
         k0 += a.steps
-        share = 100 * np.mean(c.hist[:, 3] > 0)
-        yielding = (f"; J-C points yielding in the last call: {share:.1f} %"
+        yielding = (f"; J-C points yielding in the last call: {100 * np.mean(c.hist[:, 3] > 0):.1f} %"
                     if a.material == "johnson_cook" else "")
         print(f"numba threads: {th}, {a.rounds} rounds x {a.steps} calls{yielding}")
         med = {}

@@ -27,6 +27,7 @@ from .analysis.readout import Readouts
 from .boundary.conditions import Rayleigh, spring_matrix, tie_matrix, tributary_area
 from .discretisation.assembly import Discretization
 from .discretisation.large_deformation import LargeDeformation, hypoelastic
+from .discretisation.matrix_free import MatrixFreeElastic
 from .discretisation.surfaces import SurfaceGroups
 from .materials.linear_elastic import ElasticMaterial, get_material
 from .stepping.accounting import MassEnergyAccount
@@ -41,11 +42,13 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
     materials: region name -> ElasticMaterial, library name, or another material model with
     ``rho`` (such regions get mass only; their forces come from a contributor). fixed, ties,
     springs: boundary conditions (``boundary.conditions``); no boundary condition at all is a
-    free-free structure. element: 'hex1' or 'hex2' (default: the mesh's suggestion)."""
+    free-free structure. element: 'hex1' or 'hex2' (default: the mesh's suggestion).
+    matrix_free: step the linear-elastic regions of a Hex2 model without their assembled K
+    (default: on for Hex2; the same forces to round-off)."""
 
     def __init__(self, mesh, materials: dict, fixed=(), ties=(), springs=(),
                  damping: Rayleigh | None = None, element: str | None = None,
-                 safety: float = 0.9):
+                 safety: float = 0.9, matrix_free: bool | None = None):
         self.mesh = mesh
         self.element = element or mesh.info.get("element", "hex1")
         if not 0 < safety <= 1:
@@ -66,8 +69,7 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         self.ties, self.springs = list(ties), list(springs)
         self.K = self._add_connections(K).tocsr()
         self.K.sort_indices()
-        self.K_blocks = self.K.tobsr(blocksize=(3, 3))     # the same K in node blocks, for stepping
-        self.K_blocks.sort_indices()
+        self._stepping_operators(self.element == "hex2" if matrix_free is None else matrix_free)
         self.fixed = list(fixed)
         self.free = self._free_dofs()
         self.mass = np.repeat(self.node_mass, 3)
@@ -120,6 +122,22 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
             self._readers[s.group] = (G, D)
             K = K + Ks
         return K
+
+    def _stepping_operators(self, matrix_free: bool) -> None:
+        """What the step multiplies: the elastic Hex2 regions matrix-free (``matrix_free``:
+        ``discretisation.matrix_free``, None when off or none), the rest of K (the other
+        regions, ties, springs) in 3 x 3 node blocks (``K_blocks``); K itself stays whole."""
+        mf = {r: m for r, m in self.materials.items()
+              if matrix_free and self.element == "hex2" and isinstance(m, ElasticMaterial)}
+        self.matrix_free = MatrixFreeElastic(self.disc, self.mesh, mf) if mf else None
+        K = self.K
+        if mf:
+            K = sp.csr_matrix(self.K.shape)
+            for part in ([Kr for r, Kr in self.K_regions.items() if r not in mf]
+                         + list(self.K_ties.values()) + list(self.K_springs.values())):
+                K = K + part
+        self.K_blocks = K.tocsr().tobsr(blocksize=(3, 3))
+        self.K_blocks.sort_indices()
 
     def _free_dofs(self) -> np.ndarray:
         """The DOF mask (3 n_nodes,): 0 on the components the ``fixed`` groups hold, else 1."""

@@ -46,6 +46,33 @@ def test_johnson_uniaxial_closed_form_two_rates(rate):
     np.testing.assert_allclose(np.log(J[pl]), sig[pl, 0] / (3 * AL.bulk_modulus()), rtol=1e-3)
 
 
+def test_johnson_return_is_consistent_at_first_yield_and_in_flow():
+    """One step at 2000 random points (virgin at first yield, where the hardening slope
+    n B ep^(n-1) is unbounded; hardened; steps from 1 ns to 1 us, plastic rates below and above
+    eps_dot0; warm starts right and wrong): wherever the point yields, the returned von Mises
+    stress is the flow stress at the new plastic strain and plastic rate (rtol 1e-10), and the
+    increment is positive."""
+    rng = np.random.default_rng(3)
+    p = AL.params()
+    plastic = 0
+    for _ in range(2000):
+        ep0 = 0.0 if rng.random() < 0.3 else 10 ** rng.uniform(-6, -1)
+        dt = 10 ** rng.uniform(-9, -6)
+        h = np.array([ep0, 0.0, 0.0, 0.0 if rng.random() < 0.3 else 10 ** rng.uniform(-1, 4)])
+        n = rng.normal(size=3)
+        n -= n.mean()
+        n /= np.linalg.norm(n)
+        s0 = np.zeros(6)
+        s0[:3] = n * closed_form(AL, ep0, 1.0) * np.sqrt(2 / 3) * rng.uniform(0.98, 1.0)
+        F_new = np.diag(1.0 + n * 10 ** rng.uniform(-6, -2))
+        sigma = s0.copy()
+        jc.update(p, F_new, np.eye(3), dt, sigma, h)
+        if h[0] > ep0:
+            plastic += 1
+            assert von_mises(sigma) == pytest.approx(closed_form(AL, h[0], h[3]), rel=1e-10)
+    assert plastic > 1000
+
+
 def test_johnson_rate_term_raises_flow_stress():
     _, s1, h1, _ = uniaxial(AL, 1.0, eps_max=0.08, steps=160)
     _, s2, h2, _ = uniaxial(AL, 1.0e3, eps_max=0.08, steps=160)

@@ -1,11 +1,12 @@
-"""The fused element loop (``structure.discretisation.element_loop``) against the unfused path (stored
-gradients dN/dX, the material's ``update_batch``, serial scatter): the two must agree to
+"""The fused element loops (``element_loop``; Johnson-Cook's ``column_pass``) against the unfused
+path (stored gradients dN/dX, the material's ``update_batch``, serial scatter): the two must agree to
 round-off for every material, on distorted Hex1 and Hex2 elements, through yielding, failure
 and the killing of elements, in forces, stress, history and internal work."""
 import numpy as np
 import pytest
 
 from structure import Structure
+from structure.discretisation.column_pass import column_gradients
 from structure.discretisation.element_loop import reference_gradients
 from structure.discretisation.large_deformation import LargeDeformation
 from structure.materials.johnson_cook import JohnsonCook
@@ -34,14 +35,23 @@ def distorted_box():
 
 
 def test_reference_gradients_times_inverse_jacobian_are_the_gradients():
-    """dN/dX = G M on distorted Hex2 elements, as scikit-fem's own gradients to round-off."""
+    """dN/dX = G M on distorted Hex2 elements, as scikit-fem's own gradients to round-off, in
+    both layouts: the point pass's (G (nq, 3, nn'), M (nel, nq, 3, 3)) and the column pass's
+    (Gm[a, i NQ + q], Ms[e, 3 i + j, q], zero padding columns)."""
     mesh = distorted_box()
     s = Structure(mesh, {"solid": MATERIALS["johnson_cook"][0]}, element="hex2")
     elements = np.asarray(mesh.region("solid"))
     dN, _, _ = s.disc.quadrature_data(elements)
-    G, _, M = reference_gradients(s.disc.region_basis(elements, vector=False))
+    basis = s.disc.region_basis(elements, vector=False)
+    G, _, M = reference_gradients(basis)
     G = G[:, :, :dN.shape[2]]                                   # padded node axis
     assert np.abs(np.einsum("qia,eqij->eqaj", G, M) - dN).max() < 1e-12 * np.abs(dN).max()
+    Gm, Ms, w = column_gradients(basis)
+    nq, NQ = dN.shape[1], Ms.shape[2]
+    G = Gm.reshape(-1, 3, NQ)[:, :, :nq]                          # (nn, 3, nq), padding cut
+    M = Ms.reshape(-1, 3, 3, NQ)[..., :nq]                        # (nel, 3, 3, nq)
+    assert np.abs(np.einsum("aiq,eijq->eqaj", G, M) - dN).max() < 1e-12 * np.abs(dN).max()
+    assert not Gm.reshape(-1, 3, NQ)[:, :, nq:].any() and not w[:, nq:].any()
 
 
 @pytest.mark.parametrize("element", ["hex1", "hex2"])

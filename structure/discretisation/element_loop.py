@@ -23,8 +23,10 @@ products, vectorised) differ from those with stored gradients by round-off only.
 (``alive`` 0) are skipped by both passes: their points' state stays as the kill left it.
 
 The material update runs inline, chosen by an integer id (``MATERIALS``: the models' own
-``update`` functions; Prony's with its per-step factors computed once per call). A model not in
-the table runs the unfused path of ``large_deformation`` (its ``update_batch``).
+``update`` functions; Prony's with its per-step factors computed once per call). Johnson-Cook
+runs ``column_pass`` instead, this pass with an element's points side by side, whose elastic
+predictor vectorises (here only on elements of more than its 28 points). A model not in the
+table runs the unfused path of ``large_deformation`` (its ``update_batch``).
 
 Numba keys a kernel's disk cache on its own file only: the fused kernel's cache stamp also holds
 the material modules' stamps, so editing a material module recompiles it (an edit of a helper in
@@ -39,21 +41,22 @@ import numpy as np
 from numba import njit, prange
 
 from ..materials import johnson_cook, mooney_rivlin, polycarbonate, prony
+from ..materials.material_point import rows9
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def first_piola(f, s):
-    """First Piola stress P = J sigma F^-T = sigma cof(F) (3 x 3 tuple of rows) from F (3, 3)
-    and the Cauchy stress s (Voigt: 11, 22, 33, 23, 13, 12)."""
-    c00 = f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1]
-    c01 = f[1, 2] * f[2, 0] - f[1, 0] * f[2, 2]
-    c02 = f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]
-    c10 = f[0, 2] * f[2, 1] - f[0, 1] * f[2, 2]
-    c11 = f[0, 0] * f[2, 2] - f[0, 2] * f[2, 0]
-    c12 = f[0, 1] * f[2, 0] - f[0, 0] * f[2, 1]
-    c20 = f[0, 1] * f[1, 2] - f[0, 2] * f[1, 1]
-    c21 = f[0, 2] * f[1, 0] - f[0, 0] * f[1, 2]
-    c22 = f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0]
+    """First Piola stress P = J sigma F^-T = sigma cof(F) (3 x 3 tuple of rows) from F (a
+    row-major 9-tuple) and the Cauchy stress s (Voigt: 11, 22, 33, 23, 13, 12)."""
+    c00 = f[4] * f[8] - f[5] * f[7]
+    c01 = f[5] * f[6] - f[3] * f[8]
+    c02 = f[3] * f[7] - f[4] * f[6]
+    c10 = f[2] * f[7] - f[1] * f[8]
+    c11 = f[0] * f[8] - f[2] * f[6]
+    c12 = f[1] * f[6] - f[0] * f[7]
+    c20 = f[1] * f[5] - f[2] * f[4]
+    c21 = f[2] * f[3] - f[0] * f[5]
+    c22 = f[0] * f[4] - f[1] * f[3]
     s00 = s[0]; s11 = s[1]; s22 = s[2]; s12 = s[3]; s02 = s[4]; s01 = s[5]
     return ((s00 * c00 + s01 * c10 + s02 * c20, s00 * c01 + s01 * c11 + s02 * c21,
              s00 * c02 + s01 * c12 + s02 * c22),
@@ -61,6 +64,13 @@ def first_piola(f, s):
              s01 * c02 + s11 * c12 + s12 * c22),
             (s02 * c00 + s12 * c10 + s22 * c20, s02 * c01 + s12 * c11 + s22 * c21,
              s02 * c02 + s12 * c12 + s22 * c22))
+
+
+@njit(cache=True)
+def first_piola_of(F, s):
+    """``first_piola`` of a 3 x 3 array F (a call: numba's own inlining is not for prange loops)."""
+    return first_piola(rows9(F), s)
+
 
 JOHNSON_COOK, PLASTIC_KINEMATIC, PRONY, MOONEY_RIVLIN = 0, 1, 2, 3
 MATERIALS = {johnson_cook.JohnsonCook: JOHNSON_COOK,
@@ -176,7 +186,7 @@ def fused_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk)
                 else:
                     mooney_rivlin.update(params, Fn, Fo, dt, sl, hl)
                 f = Fn
-                p = first_piola(f, sl)
+                p = first_piola_of(f, sl)
                 dw = 0.0
                 for i in range(3):
                     for j in range(3):
@@ -196,15 +206,20 @@ def fused_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk)
                 fe[e, 0, a] = f0; fe[e, 1, a] = f1; fe[e, 2, a] = f2
 
 
-def run_fused(c, u, dt, f_int) -> None:
-    """``LargeDeformation.add_force`` of a material with a fused id: element pass, scatter."""
+def fused_pass(c, u, dt) -> None:
+    """``fused_forces`` over the elements of ``LargeDeformation`` ``c``: its state and element forces."""
     nchunk = max(1, min(c.n_elements, CHUNKS_PER_THREAD * numba.get_num_threads()))
     fused_forces((c.material_id, c.params, step_work(c.material_id, c.params, dt)),
                  (c.conn, c.G, c.GT, c.M, c.w, c.alive), u, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe, nchunk)
+
+
+def run_fused(c, u, dt, f_int) -> None:
+    """``LargeDeformation.add_force`` of a material with a fused id: element pass, scatter."""
+    fused_pass(c, u, dt)
     scatter(c.conn, c._fe, c.alive, f_int)
 
 
-def _stamp_with_materials(kernel) -> None:
+def stamp_with_materials(kernel) -> None:
     """Add the material modules' (mtime, size) to the kernel's cache stamp (module docstring)."""
     files = [m.__file__ for m in (johnson_cook, polycarbonate, prony, mooney_rivlin)]
     cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
@@ -213,4 +228,4 @@ def _stamp_with_materials(kernel) -> None:
         cache_file._source_stamp = (cache_file._source_stamp, st)
 
 
-_stamp_with_materials(fused_forces)
+stamp_with_materials(fused_forces)

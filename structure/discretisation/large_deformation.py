@@ -14,7 +14,8 @@ so a rigid rotation (F = R, sigma = 0) gives no force, and membrane stiffening o
 at deflections of many thicknesses follows from F. The library's models (Johnson-Cook,
 plastic-kinematic, Prony, Mooney-Rivlin) run all of it in one pass per element
 (``element_loop``: reference-element gradients times each point's inverse Jacobian, the
-material's point update inline, per-element force blocks summed per node in element order).
+material's point update inline, per-element force blocks summed per node in element order;
+Johnson-Cook in ``column_pass``, the same pass with an element's points side by side).
 Any other model with ``update_batch`` runs the unfused path below: F of every point, the batch
 update, P and the element forces from the stored gradients dN/dX, then a serial scatter.
 
@@ -48,7 +49,7 @@ from scipy.sparse.linalg import eigsh
 
 from ..materials.johnson_cook import JohnsonCook
 from ..materials.linear_elastic import ElasticMaterial
-from . import element_loop
+from . import column_pass, element_loop
 
 # hist column of each model's dissipated energy density (J/m^3 of reference volume)
 DISSIPATION_COLUMN = {"JohnsonCook": 1, "PlasticKinematic": 1, "Prony": 0}
@@ -96,7 +97,7 @@ def piola_forces(F_new, F_old, sigma, dN, w, alive, P, wint, fe):
         for q in range(nq):
             k = e * nq + q
             f = F_new[k]
-            p = element_loop.first_piola(f, sigma[k])    # P = sigma cof(F), cof(F) = J F^-T
+            p = element_loop.first_piola_of(f, sigma[k])    # P = sigma cof(F), cof(F) = J F^-T
             p00, p01, p02 = p[0]
             p10, p11, p12 = p[1]
             p20, p21, p22 = p[2]
@@ -175,9 +176,16 @@ class LargeDeformation:
         self.elements = np.asarray(structure.mesh.region(region))
         self.params = np.ascontiguousarray(material.params(), dtype=np.float64)
         self.material_id = element_loop.material_id(material) if fused else -1
+        self.columns = False
         if self.material_id >= 0:
             b = structure.disc.region_basis(self.elements, vector=False)
-            self.G, self.GT, self.M = element_loop.reference_gradients(b)
+            self.columns = (self.material_id == element_loop.JOHNSON_COOK
+                            and b.X.shape[1] <= column_pass.NQ)
+            if self.columns:
+                self.Gm, self.Ms, self.wq = column_pass.column_gradients(b)
+                self.GmT = np.ascontiguousarray(self.Gm.T)
+            else:
+                self.G, self.GT, self.M = element_loop.reference_gradients(b)
             self.w = np.ascontiguousarray(b.dx)
             self.conn = np.ascontiguousarray(b.element_dofs.T)
         else:
@@ -203,6 +211,9 @@ class LargeDeformation:
     # -- ForceContributor ---------------------------------------------------------------
     def add_force(self, u, v, dt, f_int) -> None:
         """Add the region's nodal internal forces at displacement u (flat) into f_int."""
+        if self.columns:
+            column_pass.run(self, u, float(dt), f_int)
+            return
         if self.material_id >= 0:
             element_loop.run_fused(self, u, float(dt), f_int)
             return

@@ -40,7 +40,7 @@ from numba import njit, prange
 
 from meshes.validation import number
 
-from .material_point import IsotropicElastic, elastic_increment, kinematics, point_kernels, rotate_voigt
+from .material_point import IsotropicElastic, hooke_increment, hughes_winget, point_kernels, rotated, rows9
 
 N_HISTORY = 4
 _OWNER = "JohnsonCook"
@@ -99,13 +99,27 @@ class JohnsonCook(IsotropicElastic):
                          self.rho, self.cp], dtype=np.float64)
 
 
+@njit(cache=True, inline="always")
+def _hardening(p, ep0, bp0, d):
+    """B (ep0 + d)^n from bp0 = B ep0^n: for d < 1e-3 ep0 the binomial series of
+    (1 + d/ep0)^n to its x^5 term (the rest is below 1e-18 of it: round-off, and no pow),
+    else the pow itself."""
+    n = p[4]
+    if d < 1e-3 * ep0:
+        x = d / ep0
+        return bp0 * (1.0 + n * x * (1.0 + (n - 1.0) / 2.0 * x * (1.0 + (n - 2.0) / 3.0 * x * (
+            1.0 + (n - 3.0) / 4.0 * x * (1.0 + (n - 4.0) / 5.0 * x)))))
+    return p[3] * (ep0 + d) ** n
+
+
 @njit(cache=True)
-def _flow(p, ep, d, dt, theta):
-    """Flow stress and its derivative with respect to the plastic increment d (> 0, ep > 0)."""
-    B = p[3]; n = p[4]; C = p[5]
-    bp = B * ep ** n
+def _flow(p, ep0, bp0, d, dt, theta):
+    """Flow stress at ep0 + d and its derivative with respect to the plastic increment d
+    (d > 0), bp0 = B ep0^n."""
+    C = p[5]
+    bp = _hardening(p, ep0, bp0, d)
     h = p[2] + bp
-    dh = n * bp / ep
+    dh = p[4] * bp / (ep0 + d)
     rate = d / (dt * p[6]) if dt > 0.0 else 0.0
     if rate > 1.0:
         r = 1.0 + C * math.log(rate)
@@ -113,37 +127,61 @@ def _flow(p, ep, d, dt, theta):
     return h * theta, dh * theta
 
 
-@njit(cache=True)
-def update(params, F_new, F_old, dt, sigma, hist):
-    """One Johnson-Cook step at one point (in place on sigma, hist); see the module docstring."""
-    G = params[0]; K = params[1]
-    de, q, jm = kinematics(F_new, F_old)
-    rotate_voigt(q, sigma, 0)
-    elastic_increment(G, K, de, sigma)
-    mean = (sigma[0] + sigma[1] + sigma[2]) / 3.0
-    s0 = sigma[0] - mean; s1 = sigma[1] - mean; s2 = sigma[2] - mean
-    qtr = math.sqrt(1.5 * (s0 * s0 + s1 * s1 + s2 * s2
-                           + 2.0 * (sigma[3] ** 2 + sigma[4] ** 2 + sigma[5] ** 2)))
-    ep = hist[0]
+@njit(cache=True, inline="always")
+def trial(params, fn, fo, s):
+    """The elastic predictor: the start-of-step stress s (Voigt 6-tuple) rotated by the
+    Hughes-Winget Q of F_old -> F_new (row-major 9-tuples ``fn``, ``fo``) plus Hooke's increment;
+    returns (trial stress 6-tuple, its von Mises stress q_tr, J). Straight-line code (the
+    element loop runs it over an element's points at once)."""
+    de, q, jm = hughes_winget(fn, fo)
+    a = hooke_increment(params[0], params[1], de, rotated(q, s))
+    mean = (a[0] + a[1] + a[2]) / 3.0
+    s0 = a[0] - mean; s1 = a[1] - mean; s2 = a[2] - mean
+    qtr = math.sqrt(1.5 * (s0 * s0 + s1 * s1 + s2 * s2 + 2.0 * (a[3] ** 2 + a[4] ** 2 + a[5] ** 2)))
+    return a, qtr, jm
+
+
+@njit(cache=True, inline="always")
+def radial_return(params, dt, qtr, jm, h):
+    """The plastic corrector at one point, from its history h = (eps_p, W_p, dT, rate) (a
+    tuple: no array views in the element loop): (f, new history), f the factor that scales the
+    trial deviator (sigma = mean + f s_tr; 1 where the point stays elastic)."""
+    G = params[0]
+    ep = h[0]
+    if qtr <= params[2] and h[2] == 0.0:       # below A and unheated: elastic, no pow needed
+        return 1.0, (ep, h[1], h[2], 0.0)
     # the same values as the general expressions, without their pow where the base is 0
     # (isothermal or unheated: theta = 1 - 0^m = 1; virgin point: B 0^n = 0)
     theta = 1.0
-    if hist[2] != 0.0:
-        tstar = min(max(hist[2] / (params[9] - params[8]), 0.0), 1.0)
+    if h[2] != 0.0:
+        tstar = min(max(h[2] / (params[9] - params[8]), 0.0), 1.0)
         theta = 1.0 - tstar ** params[7]
-    h0 = (params[2] + params[3] * ep ** params[4]) * theta if ep != 0.0 else params[2] * theta
-    if qtr <= h0:
-        hist[3] = 0.0
-        return
-    # bracketed Newton on g(d) = qtr - 3 G d - sigma_y(ep + d, d/dt); g decreasing, g(hi) <= 0
-    # warm start: the plastic rate of the previous step (a continuing flow barely changes it)
+    bp0 = params[3] * ep ** params[4] if ep != 0.0 else 0.0
+    if qtr <= (params[2] + bp0) * theta:
+        return 1.0, (ep, h[1], h[2], 0.0)
+    d = _plastic_increment(params, dt, qtr, ep, bp0, theta, h[3] * dt)
+    qn = qtr - 3.0 * G * d
+    dw = jm * qn * d             # per reference volume: J sigma : D_p dt
+    heat = params[10] * dw / (params[11] * params[12]) if params[10] > 0.0 else 0.0
+    return qn / qtr, (ep + d, h[1] + dw, h[2] + heat, d / dt if dt > 0.0 else 0.0)
+
+
+@njit(cache=True)
+def _plastic_increment(params, dt, qtr, ep, bp0, theta, d):
+    """Bracketed Newton on g(d) = qtr - 3 G d - sigma_y(ep + d, d/dt) (g decreasing, g(hi) <= 0),
+    warm-started at ``d`` (the previous step's plastic rate times dt: a continuing flow barely
+    changes it). Stops when |g| is below 1e-11 q_tr, the bracket has closed, or a Newton step
+    moves d by under 1e-7 d and the stress 3 G d by under 1e-9 q_tr: the step's own error,
+    quadratic in it, is then below the residual test's (and that saves its evaluation). Both
+    bounds: near a virgin point the hardening slope n B ep^(n-1) is unbounded, so a step small
+    in stress alone can still be far from the root."""
+    G = params[0]
     lo = 0.0
-    hi = (qtr - h0) / (3.0 * G)
-    d = hist[3] * dt
+    hi = (qtr - (params[2] + bp0) * theta) / (3.0 * G)
     if not 0.0 < d < hi:
         d = hi
     for _ in range(60):
-        sy, dsy = _flow(params, ep + d, d, dt, theta)
+        sy, dsy = _flow(params, ep, bp0, d, dt, theta)
         g = qtr - 3.0 * G * d - sy
         if g > 0.0:
             lo = d
@@ -154,20 +192,33 @@ def update(params, F_new, F_old, dt, sigma, hist):
         dn = d + g / (3.0 * G + dsy)
         if dn <= lo or dn >= hi:
             dn = 0.5 * (lo + hi)
+        elif abs(dn - d) <= 1e-7 * d and 3.0 * G * abs(dn - d) <= 1e-9 * qtr:
+            return dn
         d = dn
-    qn = qtr - 3.0 * G * d
-    f = qn / qtr
-    sigma[0] = s0 * f + mean
-    sigma[1] = s1 * f + mean
-    sigma[2] = s2 * f + mean
-    for i in range(3, 6):
-        sigma[i] *= f
-    dw = jm * qn * d             # per reference volume: J sigma : D_p dt
-    hist[0] = ep + d
-    hist[1] += dw
-    if params[10] > 0.0:
-        hist[2] += params[10] * dw / (params[11] * params[12])
-    hist[3] = d / dt if dt > 0.0 else 0.0
+    return d
+
+
+@njit(cache=True, inline="always")
+def scale_deviator(s, f):
+    """mean + f (s - mean) of a Voigt 6-tuple."""
+    mean = (s[0] + s[1] + s[2]) / 3.0
+    return ((s[0] - mean) * f + mean, (s[1] - mean) * f + mean, (s[2] - mean) * f + mean,
+            s[3] * f, s[4] * f, s[5] * f)
+
+
+@njit(cache=True)
+def update(params, F_new, F_old, dt, sigma, hist):
+    """One Johnson-Cook step at one point (in place on sigma, hist): ``trial``, then
+    ``radial_return``; see the module docstring."""
+    a, qtr, jm = trial(params, rows9(F_new), rows9(F_old),
+                       (sigma[0], sigma[1], sigma[2], sigma[3], sigma[4], sigma[5]))
+    f, h = radial_return(params, dt, qtr, jm, (hist[0], hist[1], hist[2], hist[3]))
+    if f != 1.0:
+        a = scale_deviator(a, f)
+    for i in range(6):
+        sigma[i] = a[i]
+    for i in range(4):
+        hist[i] = h[i]
 
 
 @njit(parallel=True, cache=True)

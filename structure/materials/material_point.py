@@ -130,23 +130,36 @@ def von_mises(sigma: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- numba kinematics
-@njit(cache=True)
-def kinematics(F_new, F_old):
-    """Hughes-Winget increment: (D dt in Voigt tensor order as a 6-tuple, Q as a row-major 9-tuple,
-    J = (det F_old + det F_new) / 2). Energy densities per reference volume use J sigma : D dt
-    (det F_mid is not used for this: the midpoint of two rotations is no rotation)."""
-    m00 = 0.5 * (F_new[0, 0] + F_old[0, 0]); m01 = 0.5 * (F_new[0, 1] + F_old[0, 1])
-    m02 = 0.5 * (F_new[0, 2] + F_old[0, 2]); m10 = 0.5 * (F_new[1, 0] + F_old[1, 0])
-    m11 = 0.5 * (F_new[1, 1] + F_old[1, 1]); m12 = 0.5 * (F_new[1, 2] + F_old[1, 2])
-    m20 = 0.5 * (F_new[2, 0] + F_old[2, 0]); m21 = 0.5 * (F_new[2, 1] + F_old[2, 1])
-    m22 = 0.5 * (F_new[2, 2] + F_old[2, 2])
+@njit(cache=True, inline="always")
+def rows9(F):
+    """The nine entries of a 3 x 3 array, row by row, as a tuple."""
+    return (F[0, 0], F[0, 1], F[0, 2], F[1, 0], F[1, 1], F[1, 2], F[2, 0], F[2, 1], F[2, 2])
+
+
+@njit(cache=True, inline="always")
+def det9(f):
+    """det F of a row-major 9-tuple."""
+    return (f[0] * (f[4] * f[8] - f[5] * f[7]) - f[1] * (f[3] * f[8] - f[5] * f[6])
+            + f[2] * (f[3] * f[7] - f[4] * f[6]))
+
+
+@njit(cache=True, inline="always")
+def hughes_winget(fn, fo):
+    """The Hughes-Winget increment of the module docstring from F_new and F_old as row-major
+    9-tuples: (D dt in Voigt tensor order as a 6-tuple, Q as a row-major 9-tuple,
+    J = (det F_old + det F_new) / 2). Straight-line code: the element loop runs it over the
+    points of an element at once (vectorised). Energy densities per reference volume use
+    J sigma : D dt (det F_mid is not used for this: the midpoint of two rotations is no rotation)."""
+    m00 = 0.5 * (fn[0] + fo[0]); m01 = 0.5 * (fn[1] + fo[1]); m02 = 0.5 * (fn[2] + fo[2])
+    m10 = 0.5 * (fn[3] + fo[3]); m11 = 0.5 * (fn[4] + fo[4]); m12 = 0.5 * (fn[5] + fo[5])
+    m20 = 0.5 * (fn[6] + fo[6]); m21 = 0.5 * (fn[7] + fo[7]); m22 = 0.5 * (fn[8] + fo[8])
     c00 = m11 * m22 - m12 * m21; c01 = m02 * m21 - m01 * m22; c02 = m01 * m12 - m02 * m11
     c10 = m12 * m20 - m10 * m22; c11 = m00 * m22 - m02 * m20; c12 = m02 * m10 - m00 * m12
     c20 = m10 * m21 - m11 * m20; c21 = m01 * m20 - m00 * m21; c22 = m00 * m11 - m01 * m10
     r = 1.0 / (m00 * c00 + m01 * c10 + m02 * c20)
-    d00 = F_new[0, 0] - F_old[0, 0]; d01 = F_new[0, 1] - F_old[0, 1]; d02 = F_new[0, 2] - F_old[0, 2]
-    d10 = F_new[1, 0] - F_old[1, 0]; d11 = F_new[1, 1] - F_old[1, 1]; d12 = F_new[1, 2] - F_old[1, 2]
-    d20 = F_new[2, 0] - F_old[2, 0]; d21 = F_new[2, 1] - F_old[2, 1]; d22 = F_new[2, 2] - F_old[2, 2]
+    d00 = fn[0] - fo[0]; d01 = fn[1] - fo[1]; d02 = fn[2] - fo[2]
+    d10 = fn[3] - fo[3]; d11 = fn[4] - fo[4]; d12 = fn[5] - fo[5]
+    d20 = fn[6] - fo[6]; d21 = fn[7] - fo[7]; d22 = fn[8] - fo[8]
     # L dt = dF * inv(F_mid), inv = c * r
     l00 = (d00 * c00 + d01 * c10 + d02 * c20) * r
     l01 = (d00 * c01 + d01 * c11 + d02 * c21) * r
@@ -166,32 +179,38 @@ def kinematics(F_new, F_old):
     q = (1.0 + f * (w1 * w1 - ww), f * (-w3 + w1 * w2), f * (w2 + w1 * w3),
          f * (w3 + w2 * w1), 1.0 + f * (w2 * w2 - ww), f * (-w1 + w2 * w3),
          f * (-w2 + w3 * w1), f * (w1 + w3 * w2), 1.0 + f * (w3 * w3 - ww))
-    return de, q, 0.5 * (_det(F_new) + _det(F_old))
+    return de, q, 0.5 * (det9(fn) + det9(fo))
 
 
 @njit(cache=True)
-def _det(f):
-    return (f[0, 0] * (f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1])
-            - f[0, 1] * (f[1, 0] * f[2, 2] - f[1, 2] * f[2, 0])
-            + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]))
+def kinematics(F_new, F_old):
+    """``hughes_winget`` of two 3 x 3 arrays."""
+    return hughes_winget(rows9(F_new), rows9(F_old))
+
+
+@njit(cache=True, inline="always")
+def hooke_increment(G, K, de, s):
+    """Hooke's law on the strain increment: s + lambda tr(de) I + 2 G de (Voigt 6-tuples,
+    tensor shear), lambda = K - 2G/3: the elastic trial stress of the hypoelastic models."""
+    tr = de[0] + de[1] + de[2]
+    lam = K - 2.0 * G / 3.0
+    return (s[0] + (lam * tr + 2.0 * G * de[0]), s[1] + (lam * tr + 2.0 * G * de[1]),
+            s[2] + (lam * tr + 2.0 * G * de[2]), s[3] + 2.0 * G * de[3], s[4] + 2.0 * G * de[4],
+            s[5] + 2.0 * G * de[5])
 
 
 @njit(cache=True, inline="always")
 def elastic_increment(G, K, de, sigma):
-    """Hooke's law on the strain increment, in place: sigma += lambda tr(de) I + 2 G de (Voigt,
-    tensor shear), lambda = K - 2G/3: the elastic trial stress of the hypoelastic models."""
-    tr = de[0] + de[1] + de[2]
-    lam = K - 2.0 * G / 3.0
-    for i in range(3):
-        sigma[i] += lam * tr + 2.0 * G * de[i]
-    for i in range(3, 6):
-        sigma[i] += 2.0 * G * de[i]
+    """``hooke_increment`` in place on the array ``sigma`` (6)."""
+    t = hooke_increment(G, K, de, (sigma[0], sigma[1], sigma[2], sigma[3], sigma[4], sigma[5]))
+    for i in range(6):
+        sigma[i] = t[i]
 
 
-@njit(cache=True)
-def rotate_voigt(q, a, k):
-    """In place: a[k:k+6] <- Q a Q^T for the symmetric tensor stored at a[k:k+6] (Voigt)."""
-    s00 = a[k]; s11 = a[k + 1]; s22 = a[k + 2]; s12 = a[k + 3]; s02 = a[k + 4]; s01 = a[k + 5]
+@njit(cache=True, inline="always")
+def rotated(q, s):
+    """Q s Q^T of the symmetric tensor s (Voigt 6-tuple) by Q (row-major 9-tuple), a 6-tuple."""
+    s00 = s[0]; s11 = s[1]; s22 = s[2]; s12 = s[3]; s02 = s[4]; s01 = s[5]
     # T = Q s
     t00 = q[0] * s00 + q[1] * s01 + q[2] * s02
     t01 = q[0] * s01 + q[1] * s11 + q[2] * s12
@@ -203,12 +222,17 @@ def rotate_voigt(q, a, k):
     t21 = q[6] * s01 + q[7] * s11 + q[8] * s12
     t22 = q[6] * s02 + q[7] * s12 + q[8] * s22
     # (T Q^T)_ij = sum_k T_ik Q_jk
-    a[k] = t00 * q[0] + t01 * q[1] + t02 * q[2]
-    a[k + 1] = t10 * q[3] + t11 * q[4] + t12 * q[5]
-    a[k + 2] = t20 * q[6] + t21 * q[7] + t22 * q[8]
-    a[k + 3] = t10 * q[6] + t11 * q[7] + t12 * q[8]
-    a[k + 4] = t00 * q[6] + t01 * q[7] + t02 * q[8]
-    a[k + 5] = t00 * q[3] + t01 * q[4] + t02 * q[5]
+    return (t00 * q[0] + t01 * q[1] + t02 * q[2], t10 * q[3] + t11 * q[4] + t12 * q[5],
+            t20 * q[6] + t21 * q[7] + t22 * q[8], t10 * q[6] + t11 * q[7] + t12 * q[8],
+            t00 * q[6] + t01 * q[7] + t02 * q[8], t00 * q[3] + t01 * q[4] + t02 * q[5])
+
+
+@njit(cache=True)
+def rotate_voigt(q, a, k):
+    """In place: a[k:k+6] <- Q a Q^T for the symmetric tensor stored at a[k:k+6] (Voigt)."""
+    t = rotated(q, (a[k], a[k + 1], a[k + 2], a[k + 3], a[k + 4], a[k + 5]))
+    for i in range(6):
+        a[k + i] = t[i]
 
 
 @njit(cache=True)

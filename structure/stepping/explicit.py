@@ -17,7 +17,8 @@ With selective mass scaling on (``mass_scaling.py``) the kernels take the accele
 M_s^-1 (f_ext - f_int) this module solves for.
 
 ``ExplicitStepping`` is a mixin of ``structure.Structure`` (whose ``model.py`` assembles the
-operators and boundary conditions once); it uses the host's ``K``, ``mass``, ``minv``, ``free``,
+operators and boundary conditions once); it uses the host's ``K``, ``K_blocks`` and
+``matrix_free`` (the step's K in two parts), ``mass``, ``minv``, ``free``,
 ``node_mass``, ``damping``, ``safety``, ``contributors``, ``mass_scaling``, ``n_nodes``, ``X``,
 ``_after_step`` and the energy account's ``work``, ``_fK``, ``_fK_prev``, ``_wK``, ``_wK0``,
 ``_stored_K``, ``kinetic_energy`` and ``_reset_account`` (``accounting.py``).
@@ -78,6 +79,7 @@ class ExplicitStepping:
     # -- state ------------------------------------------------------------------------
     def reset(self):
         self.state = StructureState.at_rest(self.n_nodes)
+        self._x_mf = np.zeros(3 * self.n_nodes)    # u + beta v for the matrix-free product
         self._dt_stable = None
         self._pending = None             # dt of a predict() awaiting its correct()
         self._reset_account()            # works, beta-work state, removed kinetic energy
@@ -144,9 +146,17 @@ class ExplicitStepping:
         return self.stable_dt()
 
     def _update_internal_force(self, dt):
-        """f_int = K (u + beta v) + contributors: one matvec of K's 3 x 3 blocks, into the state's buffer."""
+        """f_int = K (u + beta v) + contributors: one matvec of K's 3 x 3 blocks and the
+        matrix-free product of the elastic Hex2 regions, into the state's buffer."""
         B, b = self.K_blocks, self.damping.beta
         kernels.block_matvec(B.indptr, B.indices, B.data, self.state.u, self.state.v, b, self.state.f_int)
+        if self.matrix_free is not None:
+            x = self.state.u
+            if b != 0.0:
+                x = self._x_mf
+                np.multiply(self.state.v, b, out=x)
+                x += self.state.u
+            self.matrix_free.add_product(x, self.state.f_int)
         if b != 0.0:
             self._fK, self._fK_prev = self._fK_prev, self._fK
             self._fK[:] = self.state.f_int

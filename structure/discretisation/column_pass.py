@@ -1,0 +1,290 @@
+"""The Johnson-Cook element pass of ``LargeDeformation``, the points of an element side by side.
+
+The same total-Lagrangian pass as ``element_loop`` (its docstring has the equations: F = I + H M,
+the material update, P = sigma cof(F), the trapezoidal work, f_a = sum_q w P M^T G_a), arranged
+so that the compiler vectorises it:
+
+* **blocks of NB elements**: H of the whole block is one matrix product, U (3 NB x nn, the
+  block's nodal displacements) times the reference gradients Gm (nn x 3 NQ), and so are the
+  forces, Pm (3 NB x 3 NQ) times Gm^T, straight into the element forces fe (BLAS dgemm
+  through numba's ``np.dot``; NB = 32 keeps each product below OpenBLAS's size for threading
+  it, so the BLAS stays on the calling thread);
+* **the points of an element side by side**: F, P, the work and Pm for all of an element's
+  points at once, over a scratch with one row per quantity and one column per point (NQ = 28
+  columns: Hex2's 27 points and a padding point that stays at F = I, sigma = 0, w = 0), in loops
+  the compiler turns into AVX2 code (``error_model="numpy"``: no Python zero-division checks;
+  one scratch array with rows a fixed length apart, so it sees the rows do not overlap);
+* **the material**: Johnson-Cook's elastic predictor (``johnson_cook.trial``) over the points
+  side by side too, its radial return (``radial_return``) one point at a time, cheap where the
+  trial stress stays below the yield stress.
+
+The blocks are dealt to the chunks of a prange in turn (block b to chunk b mod nchunk), so a
+yielding region, where the return costs most, is shared by the threads. The element forces are
+then added by ``element_loop.scatter``. Only Johnson-Cook runs here: the other models' point
+updates are scalar code, and copying their state through the scratch measured 5-8 % slower than
+``element_loop``'s point-by-point pass. Units: SI.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from ..materials import johnson_cook
+from .element_loop import first_piola, scatter, stamp_with_materials
+
+CHUNKS_PER_THREAD = 4
+NB = 32                   # elements per block (module docstring: below OpenBLAS's threading size)
+NQ = 28                   # scratch columns: an element's points, padded (at most 28)
+# scratch rows: new F, old F, old P / new P, sigma, trial von Mises stress, J, work, w P M^T
+F_NEW, F_OLD, PIOLA, SIGMA, QTR, JM, WORK, PM = 0, 9, 18, 27, 33, 34, 35, 36
+ROWS = 45
+
+
+def column_gradients(basis):
+    """(Gm (nn, 3 NQ), Ms (nel, 9, NQ), w (nel, NQ)) of a scalar scikit-fem basis: the reference
+    element's gradients at the Gauss points, Gm[a, i NQ + q] = dN_a/dxi_i (q), the inverse
+    Jacobians Ms[e, 3 i + j, q] = dxi_i/dX_j, so that dN_a/dX_j = sum_i Gm[a, i NQ + q]
+    Ms[e, 3 i + j, q] (scikit-fem's ``gbasis``), and the quadrature weights; the padding
+    columns q >= nq are zero."""
+    X = basis.X
+    G = np.stack([basis.elem.lbasis(X, i)[1] for i in range(basis.Nbfun)], axis=-1)  # (3, nq, nn)
+    M = np.asarray(basis.mapping.invDF(X, tind=basis.tind))                          # (3, 3, e, q)
+    nq, nn, ne = G.shape[1], G.shape[2], M.shape[2]
+    if nq > NQ:
+        raise ValueError(f"large_deformation.element = {nq} quadrature points: expected at most {NQ}")
+    Gm = np.zeros((nn, 3, NQ))
+    Gm[:, :, :nq] = G.transpose(2, 0, 1)
+    Ms = np.zeros((ne, 9, NQ))
+    Ms[:, :, :nq] = M.reshape(9, ne, nq).transpose(1, 0, 2)
+    w = np.zeros((ne, NQ))
+    w[:, :nq] = basis.dx
+    return Gm.reshape(nn, 3 * NQ), Ms, w
+
+
+# ----------------------------------------------------------------------------- the stages
+@njit(cache=True, error_model="numpy")
+def gather(U, u, conn, e0, nb):
+    """U[3 r + i, a] = u of node a of element e0 + r, component i."""
+    for r in range(nb):
+        for a in range(conn.shape[1]):
+            c = 3 * conn[e0 + r, a]
+            U[3 * r, a] = u[c]; U[3 * r + 1, a] = u[c + 1]; U[3 * r + 2, a] = u[c + 2]
+
+
+@njit(cache=True, error_model="numpy")
+def deformation(S, Hb, r, Ms, e, identity):
+    """F = identity I + H M at the element's points (1: the deformation gradient, 0: the
+    displacement gradient), from its gradient rows Hb[3 r + i, k NQ + q]."""
+    for i in range(3):
+        for j in range(3):
+            d = identity if i == j else 0.0
+            for q in range(NQ):
+                S[(F_NEW + 3 * i + j) * NQ + q] = d + (Hb[3 * r + i, q] * Ms[e, j, q]
+                                                       + Hb[3 * r + i, NQ + q] * Ms[e, 3 + j, q]
+                                                       + Hb[3 * r + i, 2 * NQ + q] * Ms[e, 6 + j, q])
+
+
+@njit(cache=True, error_model="numpy")
+def load_state(S, F, P, sigma, k0, nq):
+    """The points' old F, old P and sigma into the scratch (point k0 + q in column q)."""
+    for q in range(nq):
+        k = k0 + q
+        for i in range(3):
+            for j in range(3):
+                S[(F_OLD + 3 * i + j) * NQ + q] = F[k, i, j]
+                S[(PIOLA + 3 * i + j) * NQ + q] = P[k, i, j]
+        for i in range(6):
+            S[(SIGMA + i) * NQ + q] = sigma[k, i]
+
+
+@njit(cache=True, inline="always")
+def column6(S, row, q):
+    """S's rows row .. row + 5 at point q as a tuple."""
+    return (S[row * NQ + q], S[(row + 1) * NQ + q], S[(row + 2) * NQ + q],
+            S[(row + 3) * NQ + q], S[(row + 4) * NQ + q], S[(row + 5) * NQ + q])
+
+
+@njit(cache=True, inline="always")
+def column9(S, row, q):
+    """S's rows row .. row + 8 at point q as a tuple (a row-major 3 x 3)."""
+    return (S[row * NQ + q], S[(row + 1) * NQ + q], S[(row + 2) * NQ + q],
+            S[(row + 3) * NQ + q], S[(row + 4) * NQ + q], S[(row + 5) * NQ + q],
+            S[(row + 6) * NQ + q], S[(row + 7) * NQ + q], S[(row + 8) * NQ + q])
+
+
+@njit(cache=True, error_model="numpy")
+def johnson_cook_points(params, dt, S, hist, k0, nq):
+    """Johnson-Cook at all of an element's points: the elastic predictor side by side, then the
+    radial return where a point yields."""
+    for q in range(NQ):
+        a, qtr, jm = johnson_cook.trial(params, column9(S, F_NEW, q), column9(S, F_OLD, q),
+                                        column6(S, SIGMA, q))
+        for i in range(6):
+            S[(SIGMA + i) * NQ + q] = a[i]
+        S[QTR * NQ + q] = qtr
+        S[JM * NQ + q] = jm
+    for q in range(nq):
+        k = k0 + q
+        f, h = johnson_cook.radial_return(params, dt, S[QTR * NQ + q], S[JM * NQ + q],
+                                          (hist[k, 0], hist[k, 1], hist[k, 2], hist[k, 3]))
+        for i in range(4):
+            hist[k, i] = h[i]
+        if f != 1.0:
+            a = johnson_cook.scale_deviator(column6(S, SIGMA, q), f)
+            for i in range(6):
+                S[(SIGMA + i) * NQ + q] = a[i]
+
+
+@njit(cache=True, error_model="numpy")
+def piola(S, Ms, w, e):
+    """At the element's points: P = sigma cof(F) (over the old P rows, after the trapezoidal
+    work (P_old + P) : (F - F_old) into the work row) and Pm = w P M^T. The scratch is the only
+    array written (one array: the compiler sees its rows apart and vectorises)."""
+    for q in range(NQ):
+        f = column9(S, F_NEW, q)
+        fo = column9(S, F_OLD, q)
+        po = column9(S, PIOLA, q)
+        p = first_piola(f, column6(S, SIGMA, q))
+        p00, p01, p02 = p[0]
+        p10, p11, p12 = p[1]
+        p20, p21, p22 = p[2]
+        S[WORK * NQ + q] = ((po[0] + p00) * (f[0] - fo[0]) + (po[1] + p01) * (f[1] - fo[1])
+                            + (po[2] + p02) * (f[2] - fo[2]) + (po[3] + p10) * (f[3] - fo[3])
+                            + (po[4] + p11) * (f[4] - fo[4]) + (po[5] + p12) * (f[5] - fo[5])
+                            + (po[6] + p20) * (f[6] - fo[6]) + (po[7] + p21) * (f[7] - fo[7])
+                            + (po[8] + p22) * (f[8] - fo[8]))
+        m = (Ms[e, 0, q], Ms[e, 1, q], Ms[e, 2, q], Ms[e, 3, q], Ms[e, 4, q], Ms[e, 5, q],
+             Ms[e, 6, q], Ms[e, 7, q], Ms[e, 8, q])
+        wq = w[e, q]
+        _piola_row(S, q, wq, 0, p00, p01, p02, m)
+        _piola_row(S, q, wq, 1, p10, p11, p12, m)
+        _piola_row(S, q, wq, 2, p20, p21, p22, m)
+
+
+@njit(cache=True, inline="always")
+def _piola_row(S, q, wq, i, r0, r1, r2, m):
+    """Row i of P into the scratch, and of Pm = w P M^T."""
+    S[(PIOLA + 3 * i) * NQ + q] = r0
+    S[(PIOLA + 3 * i + 1) * NQ + q] = r1
+    S[(PIOLA + 3 * i + 2) * NQ + q] = r2
+    S[(PM + 3 * i) * NQ + q] = wq * (r0 * m[0] + r1 * m[1] + r2 * m[2])
+    S[(PM + 3 * i + 1) * NQ + q] = wq * (r0 * m[3] + r1 * m[4] + r2 * m[5])
+    S[(PM + 3 * i + 2) * NQ + q] = wq * (r0 * m[6] + r1 * m[7] + r2 * m[8])
+
+
+@njit(cache=True, error_model="numpy")
+def hooke(S, Ms, w, e, lam, mu):
+    """Small strain at the element's points, from the displacement gradient in the F_NEW rows:
+    sigma = lam tr(eps) I + 2 mu eps, eps = sym(grad u), and Pm = w sigma M^T."""
+    for q in range(NQ):
+        g = column9(S, F_NEW, q)
+        t = lam * (g[0] + g[4] + g[8])
+        s01 = mu * (g[1] + g[3]); s02 = mu * (g[2] + g[6]); s12 = mu * (g[5] + g[7])
+        m = (Ms[e, 0, q], Ms[e, 1, q], Ms[e, 2, q], Ms[e, 3, q], Ms[e, 4, q], Ms[e, 5, q],
+             Ms[e, 6, q], Ms[e, 7, q], Ms[e, 8, q])
+        wq = w[e, q]
+        _piola_row(S, q, wq, 0, t + 2.0 * mu * g[0], s01, s02, m)
+        _piola_row(S, q, wq, 1, s01, t + 2.0 * mu * g[4], s12, m)
+        _piola_row(S, q, wq, 2, s02, s12, t + 2.0 * mu * g[8], m)
+
+
+@njit(cache=True, error_model="numpy")
+def to_block(S, Pb, r):
+    """The element's Pm rows into rows 3 r .. 3 r + 2 of the block (Pb[3 r + i, j NQ + q])."""
+    for i in range(3):
+        for j in range(3):
+            for q in range(NQ):
+                Pb[3 * r + i, j * NQ + q] = S[(PM + 3 * i + j) * NQ + q]
+
+
+@njit(cache=True, error_model="numpy")
+def store_state(S, F, P, sigma, wint, k0, nq):
+    """The points' new F, P, sigma and work increment from the scratch into the state."""
+    for q in range(nq):
+        k = k0 + q
+        for i in range(3):
+            for j in range(3):
+                F[k, i, j] = S[(F_NEW + 3 * i + j) * NQ + q]
+                P[k, i, j] = S[(PIOLA + 3 * i + j) * NQ + q]
+        for i in range(6):
+            sigma[k, i] = S[(SIGMA + i) * NQ + q]
+        wint[k] += 0.5 * S[WORK * NQ + q]
+
+
+@njit(cache=True, error_model="numpy")
+def _scratch(nn, nq):
+    """A chunk's scratch: U, the gradient and Pm blocks, and the point rows (the padding points
+    at F_old = I)."""
+    S = np.zeros(ROWS * NQ)
+    for q in range(nq, NQ):
+        S[F_OLD * NQ + q] = 1.0; S[(F_OLD + 4) * NQ + q] = 1.0; S[(F_OLD + 8) * NQ + q] = 1.0
+    return np.zeros((3 * NB, nn)), np.zeros((3 * NB, 3 * NQ)), np.zeros((3 * NB, 3 * NQ)), S
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def johnson_cook_forces(params, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk):
+    """One element pass (module docstring) over the live elements. ``elements`` = (conn, Gm,
+    Gm^T, Ms, w, alive, nq) of ``column_gradients``, read only; the arrays the pass writes (F,
+    sigma, hist, P, wint, fe) come on their own (a prange loop's writes to an array unpacked
+    from a tuple are lost in numba 0.68.1: docs/architecture.md)."""
+    conn, Gm, GmT, Ms, w, alive, nq = elements
+    ne, nn = conn.shape[0], conn.shape[1]
+    nblocks = (ne + NB - 1) // NB
+    for ch in prange(nchunk):
+        U, Hb, Pb, S = _scratch(nn, nq)
+        for blk in range(ch, nblocks, nchunk):
+            e0 = blk * NB
+            nb = min(NB, ne - e0)
+            gather(U, u, conn, e0, nb)
+            np.dot(U[:3 * nb], Gm, Hb[:3 * nb])                       # H of the block
+            for r in range(nb):
+                e = e0 + r
+                if alive[e] == 0:
+                    continue
+                deformation(S, Hb, r, Ms, e, 1.0)
+                load_state(S, F, P, sigma, e * nq, nq)
+                johnson_cook_points(params, dt, S, hist, e * nq, nq)
+                piola(S, Ms, w, e)
+                to_block(S, Pb, r)
+                store_state(S, F, P, sigma, wint, e * nq, nq)
+            np.dot(Pb[:3 * nb], GmT, fe[e0:e0 + nb].reshape((3 * nb, nn)))   # f_a of the block
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def elastic_forces(elements, lame, x, fe, nchunk):
+    """The element forces of linear elasticity at displacement x, f_a = sum_q w sigma dN_a/dX
+    with sigma = lam tr(eps) I + 2 mu eps of eps = sym(grad x) (the element's K x, matrix-free):
+    the blocks and stages of ``johnson_cook_forces`` without a state. ``elements`` = (conn, Gm,
+    Gm^T, Ms, w, nq), ``lame`` (nel, 2) = (lam, mu) per element."""
+    conn, Gm, GmT, Ms, w, nq = elements
+    ne, nn = conn.shape[0], conn.shape[1]
+    nblocks = (ne + NB - 1) // NB
+    for ch in prange(nchunk):
+        U, Hb, Pb, S = _scratch(nn, nq)
+        for blk in range(ch, nblocks, nchunk):
+            e0 = blk * NB
+            nb = min(NB, ne - e0)
+            gather(U, x, conn, e0, nb)
+            np.dot(U[:3 * nb], Gm, Hb[:3 * nb])
+            for r in range(nb):
+                deformation(S, Hb, r, Ms, e0 + r, 0.0)
+                hooke(S, Ms, w, e0 + r, lame[e0 + r, 0], lame[e0 + r, 1])
+                to_block(S, Pb, r)
+            np.dot(Pb[:3 * nb], GmT, fe[e0:e0 + nb].reshape((3 * nb, nn)))
+
+
+def run(c, u, dt, f_int) -> None:
+    """``LargeDeformation.add_force`` of a Johnson-Cook region: the element pass, the scatter."""
+    element_pass(c, u, dt)
+    scatter(c.conn, c._fe, c.alive, f_int)
+
+
+def element_pass(c, u, dt) -> None:
+    """``johnson_cook_forces`` over the elements of ``LargeDeformation`` ``c``."""
+    nchunk = max(1, min(c.n_elements, CHUNKS_PER_THREAD * numba.get_num_threads()))
+    johnson_cook_forces(c.params, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp), u, dt, c.F,
+                        c.sigma, c.hist, c.P, c.wint, c._fe, nchunk)
+
+
+stamp_with_materials(johnson_cook_forces)

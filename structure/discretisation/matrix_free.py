@@ -1,0 +1,48 @@
+"""Linear elasticity without the assembled matrix: K x of Hex2 regions, element by element.
+
+For the linear-elastic regions of a Hex2 model the step's K (u + beta v) is computed as
+
+    f_a = sum_e sum_q w_q sigma(x) dN_a/dX,   sigma = lam tr(eps) I + 2 mu eps,   eps = sym(grad x)
+
+(the same quadrature as the assembled K, so the same numbers to round-off; Hughes 2000, "The
+Finite Element Method", sec. 3.10 on element-by-element products), with the blocks and stages of
+``column_pass`` (two matrix products per 32 elements, the points of an element side by side)
+and the serial ``element_loop.scatter``. A 27-node element's 81 x 81 stiffness is 6 561
+numbers; its matrix-free product reads its 81 displacements and its points' inverse Jacobians,
+so the step no longer streams K's blocks from memory (measured on the [Zhou2019] laminate's
+glass in benchmarks/bench_block_matvec.py). The assembled K of every region stays for the
+stable step, the energy account and the analyses. Units: SI.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from . import column_pass
+from .assembly import lame_parameters
+from .element_loop import scatter
+
+
+class MatrixFreeElastic:
+    """K x of the linear-elastic regions ``regions`` (name -> ``ElasticMaterial``) of a Hex2
+    ``Discretization``: ``add_product(x, f)`` adds it into f (flat, 3 n_nodes)."""
+
+    def __init__(self, disc, mesh, regions: dict):
+        self.regions = list(regions)
+        elements = np.concatenate([np.asarray(mesh.region(r)) for r in self.regions])
+        b = disc.region_basis(elements, vector=False)
+        Gm, Ms, w = column_pass.column_gradients(b)
+        conn = np.ascontiguousarray(b.element_dofs.T)
+        self.elements = (conn, Gm, np.ascontiguousarray(Gm.T), Ms, w, int(b.X.shape[1]))
+        lame = []
+        for r, mat in regions.items():
+            lame.append(np.tile(lame_parameters(mat.E, mat.nu), (len(mesh.region(r)), 1)))
+        self.lame = np.ascontiguousarray(np.concatenate(lame))
+        self.alive = np.ones(len(elements), dtype=np.uint8)
+        self._fe = np.zeros((len(elements), 3, conn.shape[1]))
+
+    def add_product(self, x, f) -> None:
+        """f += K_regions x (x, f flat over the 3 n_nodes DOFs)."""
+        nchunk = max(1, min(len(self.alive), column_pass.CHUNKS_PER_THREAD * numba.get_num_threads()))
+        column_pass.elastic_forces(self.elements, self.lame, x, self._fe, nchunk)
+        scatter(self.elements[0], self._fe, self.alive, f)
