@@ -60,6 +60,16 @@ def line(label, s) -> str:
             f"{s['steps']} bird / {s['target_steps']} structure steps, peak RSS {s['peak_rss_MiB']:.0f} MiB")
 
 
+def same_figures(now, was, rev) -> str:
+    """The largest relative difference of the runs' headline figures (the summary's peaks and
+    impulse), to see that a speed change left the results alone."""
+    keys = [k for k in now.get("peaks", {}) if k in was.get("peaks", {})]
+    pairs = [(k, now["peaks"][k], was["peaks"][k]) for k in keys] + [("impulse_Ns", now["impulse_Ns"], was["impulse_Ns"])]
+    rel = [(abs(a - b) / max(abs(b), 1e-300), k) for k, a, b in pairs if isinstance(a, (int, float))]
+    worst, key = max(rel)
+    return f"  figures: {len(rel)} peaks and the impulse, largest relative difference to {rev} {worst:.1e} ({key})"
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("case")
@@ -78,6 +88,7 @@ def main():
         for k, (label, code) in enumerate(runs):
             res[label] = run(code, a.case, a.set, a.threads, Path(tmp) / f"run{k}")
             print(line(label, res[label]), flush=True)
+    print(same_figures(res["current"], res[a.baseline], a.baseline))
     now = 0.5 * (res["current"]["stepping_time_s"] + res["current again"]["stepping_time_s"])
     was = res[a.baseline]["stepping_time_s"]
     print(f"  stepping: current (mean of two) {now:.1f} s against {was:.1f} s: {was / now:.2f}x faster"

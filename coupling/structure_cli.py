@@ -15,6 +15,8 @@ import json
 import sys
 import time
 
+from meshes.validation import require
+
 
 def _kv(items, what):
     out = {}
@@ -87,8 +89,7 @@ def modal_rows(target="tube", params=None, materials=None, fixed=(), element=Non
     import meshes
     from structure import PERNAS2020_MEASURED_HZ, default_structure, format_table, modal_analysis
     t0 = time.perf_counter()
-    if n_modes < 7:
-        raise ValueError(f"--modes = {n_modes}: expected at least 7 (six rigid-body modes)")
+    require("--modes", n_modes >= 7, n_modes, "", "at least 7 (six rigid-body modes)")
     mesh = meshes.load(target, **(params or {}))
     s = default_structure(mesh, materials or {}, fixed or (), joint_stiffness=joint_stiffness, element=element)
     pernas = mesh.info.get("builder") == "tube" and mesh.info.get("end_plates")   # the rig measured

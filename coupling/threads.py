@@ -12,6 +12,8 @@ from __future__ import annotations
 import os
 import sys
 
+from meshes.validation import require
+
 ENV = "BIRDSTRIKE_THREADS"
 
 
@@ -36,9 +38,8 @@ def choose(requested=None) -> int:
         n = int(requested)
     except (TypeError, ValueError):
         n = None
-    if n is None or str(requested).strip() != str(n) or n < 1:
-        raise ValueError(f"{source} = {requested!r}: expected a whole number of threads >= 1 "
-                         f"(this process may use {cores} cores)")
+    require(source, n is not None and str(requested).strip() == str(n) and n >= 1, requested, "",
+            f"a whole number of threads >= 1 (this process may use {cores} cores)")
     if n > cores:
         print(f"warning: {source} = {n}: more than the {cores} cores this process may use; using {cores}",
               file=sys.stderr)

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from meshes.validation import require
+
 from .reference import MEASUREMENTS
 from .validation_rows import (FITTED_MODES, GROUPS, MEASURED, NOMINAL_BAND, RIGID_FULL,
                               UPDATED_BAND)
@@ -275,8 +277,7 @@ def register(subparsers) -> None:
 def validate_command(args) -> int:
     """Run, print the table (or JSON) and return 1 when a row failed, else 0."""
     t0 = time.perf_counter()
-    if args.threads is not None and args.threads < 1:
-        raise ValueError(f"--threads = {args.threads}: expected a number of threads >= 1")
+    require("--threads", args.threads is None or args.threads >= 1, args.threads, "", "a number of threads >= 1")
     rows = validate(quick=not args.full, out=args.out, only=args.only, threads=args.threads)
     failed = sum(r["pass"] is False for r in rows)
     say = (lambda text: print(text, file=sys.stderr)) if args.json else print
