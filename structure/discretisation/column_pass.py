@@ -64,6 +64,24 @@ def column_gradients(basis):
 
 # ----------------------------------------------------------------------------- the stages
 @njit(cache=True, error_model="numpy")
+def block_gradients(U, Hb, u, conn, Gm, blk):
+    """(e0, nb) of block ``blk`` (elements e0 .. e0 + nb - 1) and its displacement gradients
+    in the reference frame, Hb[3 r + i, k NQ + q] = sum_a u_ia dN_a/dxi_k, one matrix product."""
+    e0 = blk * NB
+    nb = min(NB, conn.shape[0] - e0)
+    gather(U, u, conn, e0, nb)
+    np.dot(U[:3 * nb], Gm, Hb[:3 * nb])
+    return e0, nb
+
+
+@njit(cache=True, error_model="numpy")
+def block_forces(Pb, GmT, fe, e0, nb):
+    """The block's element forces fe[e0 + r, i, a] = sum_(k, q) Pb[3 r + i, k NQ + q] dN_a/dxi_k,
+    one matrix product."""
+    np.dot(Pb[:3 * nb], GmT, fe[e0:e0 + nb].reshape((3 * nb, fe.shape[2])))
+
+
+@njit(cache=True, error_model="numpy")
 def gather(U, u, conn, e0, nb):
     """U[3 r + i, a] = u of node a of element e0 + r, component i."""
     for r in range(nb):
@@ -234,10 +252,7 @@ def johnson_cook_forces(params, elements, u, dt, F, sigma, hist, P, wint, fe, nc
     for ch in prange(nchunk):
         U, Hb, Pb, S = _scratch(nn, nq)
         for blk in range(ch, nblocks, nchunk):
-            e0 = blk * NB
-            nb = min(NB, ne - e0)
-            gather(U, u, conn, e0, nb)
-            np.dot(U[:3 * nb], Gm, Hb[:3 * nb])                       # H of the block
+            e0, nb = block_gradients(U, Hb, u, conn, Gm, blk)
             for r in range(nb):
                 e = e0 + r
                 if alive[e] == 0:
@@ -248,7 +263,16 @@ def johnson_cook_forces(params, elements, u, dt, F, sigma, hist, P, wint, fe, nc
                 piola(S, Ms, w, e)
                 to_block(S, Pb, r)
                 store_state(S, F, P, sigma, wint, e * nq, nq)
-            np.dot(Pb[:3 * nb], GmT, fe[e0:e0 + nb].reshape((3 * nb, nn)))   # f_a of the block
+            block_forces(Pb, GmT, fe, e0, nb)
+
+
+@njit(cache=True, error_model="numpy")
+def hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb):
+    """Small-strain stress and w sigma M^T of the block's elements, from their gradients Hb."""
+    for e in range(e0, e0 + nb):
+        deformation(S, Hb, e - e0, Ms, e, 0.0)
+        hooke(S, Ms, w, e, lame[e, 0], lame[e, 1])
+        to_block(S, Pb, e - e0)
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -258,20 +282,12 @@ def elastic_forces(elements, lame, x, fe, nchunk):
     the blocks and stages of ``johnson_cook_forces`` without a state. ``elements`` = (conn, Gm,
     Gm^T, Ms, w, nq), ``lame`` (nel, 2) = (lam, mu) per element."""
     conn, Gm, GmT, Ms, w, nq = elements
-    ne, nn = conn.shape[0], conn.shape[1]
-    nblocks = (ne + NB - 1) // NB
     for ch in prange(nchunk):
-        U, Hb, Pb, S = _scratch(nn, nq)
-        for blk in range(ch, nblocks, nchunk):
-            e0 = blk * NB
-            nb = min(NB, ne - e0)
-            gather(U, x, conn, e0, nb)
-            np.dot(U[:3 * nb], Gm, Hb[:3 * nb])
-            for r in range(nb):
-                deformation(S, Hb, r, Ms, e0 + r, 0.0)
-                hooke(S, Ms, w, e0 + r, lame[e0 + r, 0], lame[e0 + r, 1])
-                to_block(S, Pb, r)
-            np.dot(Pb[:3 * nb], GmT, fe[e0:e0 + nb].reshape((3 * nb, nn)))
+        U, Hb, Pb, S = _scratch(conn.shape[1], nq)
+        for blk in range(ch, (conn.shape[0] + NB - 1) // NB, nchunk):
+            e0, nb = block_gradients(U, Hb, x, conn, Gm, blk)
+            hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb)
+            block_forces(Pb, GmT, fe, e0, nb)
 
 
 def run(c, u, dt, f_int) -> None:
