@@ -36,8 +36,30 @@ from meshes.validation import number
 POLYNOMIAL, MURNAGHAN, MG_USUP, MG_LSDYNA = 0, 1, 2, 3
 
 
+def positive(v) -> bool:
+    return v > 0
+
+
+class _EOS:
+    """What every EOS dataclass shares: its checks (``CHECKS``: field, unit, what is expected,
+    predicate) before any use, and ``params()``, its constants in ``PARAMS`` order as the
+    float64 array the kernels read."""
+    CHECKS: tuple = ()
+    PARAMS: tuple = ()
+
+    def __post_init__(self):
+        for name, unit, expected, ok in self.CHECKS:
+            number(f"projectile.eos.{name}", getattr(self, name), unit, expected, ok)
+
+    def params(self):
+        return np.array([getattr(self, name) for name in self.PARAMS], dtype=np.float64)
+
+
+RHO0 = ("rho0", "kg/m^3", "a positive reference density", positive)
+
+
 @dataclass(frozen=True)
-class Polynomial:
+class Polynomial(_EOS):
     """Linear polynomial EOS (LS-DYNA form). ``rho0`` [kg/m^3], C0, C1, C2, C3 [Pa], C4..C6 [-]."""
     rho0: float
     C1: float
@@ -48,13 +70,8 @@ class Polynomial:
     C5: float = 0.0
     C6: float = 0.0
     eos_id = POLYNOMIAL
-
-    def __post_init__(self):
-        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
-        number("projectile.eos.C1", self.C1, "Pa", "a positive bulk modulus", lambda v: v > 0)
-
-    def params(self):
-        return np.array([self.rho0, self.C0, self.C1, self.C2, self.C3, self.C4, self.C5, self.C6])
+    CHECKS = (RHO0, ("C1", "Pa", "a positive bulk modulus", positive))
+    PARAMS = ("rho0", "C0", "C1", "C2", "C3", "C4", "C5", "C6")
 
     @classmethod
     def linear(cls, rho0, C1):
@@ -70,43 +87,32 @@ class Polynomial:
 
 
 @dataclass(frozen=True)
-class Murnaghan:
+class Murnaghan(_EOS):
     """Murnaghan / Tait EOS. ``rho0`` [kg/m^3], ``k0`` [Pa], ``gamma`` [-]."""
     rho0: float
     k0: float
     gamma: float
     eos_id = MURNAGHAN
-
-    def __post_init__(self):
-        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
-        number("projectile.eos.k0", self.k0, "Pa", "a positive bulk modulus", lambda v: v > 0)
-        number("projectile.eos.gamma", self.gamma, "(dimensionless)", "a positive exponent",
-               lambda v: v > 0)
-
-    def params(self):
-        return np.array([self.rho0, self.k0, self.gamma])
+    CHECKS = (RHO0, ("k0", "Pa", "a positive bulk modulus", positive),
+              ("gamma", "(dimensionless)", "a positive exponent", positive))
+    PARAMS = ("rho0", "k0", "gamma")
 
 
 @dataclass(frozen=True)
-class MieGruneisenUsUp:
+class MieGruneisenUsUp(_EOS):
     """Mie-Grueneisen, linear Us-Up Hugoniot (Abaqus form). c0 [m/s], s [-], Gamma0 [-]."""
     rho0: float
     c0: float
     s: float = 0.0
     Gamma0: float = 0.0
     eos_id = MG_USUP
-
-    def __post_init__(self):
-        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
-        number("projectile.eos.c0", self.c0, "m/s", "a positive sound speed", lambda v: v > 0)
-        number("projectile.eos.s", self.s, "(dimensionless)", "s >= 0", lambda v: v >= 0)
-
-    def params(self):
-        return np.array([self.rho0, self.c0, self.s, self.Gamma0])
+    CHECKS = (RHO0, ("c0", "m/s", "a positive sound speed", positive),
+              ("s", "(dimensionless)", "s >= 0", lambda v: v >= 0))
+    PARAMS = ("rho0", "c0", "s", "Gamma0")
 
 
 @dataclass(frozen=True)
-class MieGruneisen:
+class MieGruneisen(_EOS):
     """Mie-Grueneisen (LS-DYNA form). C [m/s], S1..S3 [-], gamma0 [-], a [-]."""
     rho0: float
     C: float
@@ -116,13 +122,8 @@ class MieGruneisen:
     gamma0: float = 0.0
     a: float = 0.0
     eos_id = MG_LSDYNA
-
-    def __post_init__(self):
-        number("projectile.eos.rho0", self.rho0, "kg/m^3", "a positive reference density", lambda v: v > 0)
-        number("projectile.eos.C", self.C, "m/s", "a positive sound speed", lambda v: v > 0)
-
-    def params(self):
-        return np.array([self.rho0, self.C, self.S1, self.S2, self.S3, self.gamma0, self.a])
+    CHECKS = (RHO0, ("C", "m/s", "a positive sound speed", positive))
+    PARAMS = ("rho0", "C", "S1", "S2", "S3", "gamma0", "a")
 
 
 EOS_KINDS = {"polynomial": Polynomial, "murnaghan": Murnaghan,
