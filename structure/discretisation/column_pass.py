@@ -1,4 +1,4 @@
-"""The Johnson-Cook element pass of ``LargeDeformation``, the points of an element side by side.
+"""The Johnson-Cook element pass of ``LargeDeformation`` with the points of an element side by side.
 
 The same total-Lagrangian pass as ``element_loop`` (its docstring has the equations: F = I + H M,
 the material update, P = sigma cof(F), the trapezoidal work, f_a = sum_q w P M^T G_a), arranged
@@ -21,8 +21,10 @@ so that the compiler vectorises it:
 The blocks are dealt to the chunks of a prange in turn (block b to chunk b mod nchunk), so a
 yielding region, where the return costs most, is shared by the threads. The element forces are
 then added by ``element_loop.scatter``. Only Johnson-Cook runs here: the other models' point
-updates are scalar code, and copying their state through the scratch measured 5-8 % slower than
-``element_loop``'s point-by-point pass. Units: SI.
+updates are scalar code, and copying their state through the scratch measured slower than
+``element_loop``'s point-by-point pass (plastic kinematic 0.95x, Mooney-Rivlin 0.89-0.92x, Prony
+with its 103-number history 0.87x). ``elastic_forces`` is the same blocks and stages without a
+state, with Hooke's law: the matrix-free K x of ``matrix_free``. Units: SI.
 """
 from __future__ import annotations
 
