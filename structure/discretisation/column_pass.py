@@ -28,14 +28,12 @@ state, with Hooke's law: the matrix-free K x of ``matrix_free``. Units: SI.
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numba import njit, prange
 
 from ..materials import johnson_cook
-from .element_loop import first_piola, scatter, stamp_with_materials
+from .element_loop import chunk_count, first_piola, scatter, stamp_with_materials
 
-CHUNKS_PER_THREAD = 4
 NB = 32                   # elements per block (module docstring: below OpenBLAS's threading size)
 NQ = 28                   # scratch columns: an element's points, padded (at most 28)
 # scratch rows: new F, old F, old P / new P, sigma, trial von Mises stress, J, work, w P M^T
@@ -300,9 +298,8 @@ def run(c, u, dt, f_int) -> None:
 
 def element_pass(c, u, dt) -> None:
     """``johnson_cook_forces`` over the elements of ``LargeDeformation`` ``c``."""
-    nchunk = max(1, min(c.n_elements, CHUNKS_PER_THREAD * numba.get_num_threads()))
     johnson_cook_forces(c.params, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp), u, dt, c.F,
-                        c.sigma, c.hist, c.P, c.wint, c._fe, nchunk)
+                        c.sigma, c.hist, c.P, c.wint, c._fe, chunk_count(c.n_elements))
 
 
 stamp_with_materials(johnson_cook_forces)

@@ -81,6 +81,12 @@ CHUNKS_PER_THREAD = 4
 PAD = 4                   # G's and GT's inner axes padded with zeros to whole AVX2 vectors
 
 
+def chunk_count(n_elements: int) -> int:
+    """The number of prange chunks for a pass over ``n_elements`` elements: CHUNKS_PER_THREAD
+    per numba thread, at least 1, at most one per element."""
+    return max(1, min(n_elements, CHUNKS_PER_THREAD * numba.get_num_threads()))
+
+
 def material_id(material) -> int:
     """The fused kernel's id of a material model, -1 if it has none (unfused path)."""
     return MATERIALS.get(type(material), -1)
@@ -208,9 +214,8 @@ def fused_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk)
 
 def fused_pass(c, u, dt) -> None:
     """``fused_forces`` over the elements of ``LargeDeformation`` ``c``: its state and element forces."""
-    nchunk = max(1, min(c.n_elements, CHUNKS_PER_THREAD * numba.get_num_threads()))
     fused_forces((c.material_id, c.params, step_work(c.material_id, c.params, dt)),
-                 (c.conn, c.G, c.GT, c.M, c.w, c.alive), u, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe, nchunk)
+                 (c.conn, c.G, c.GT, c.M, c.w, c.alive), u, dt, c.F, c.sigma, c.hist, c.P, c.wint, c._fe, chunk_count(c.n_elements))
 
 
 def run_fused(c, u, dt, f_int) -> None:

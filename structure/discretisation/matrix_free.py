@@ -15,12 +15,11 @@ stable step, the energy account and the analyses. Units: SI.
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from . import column_pass
 from .assembly import lame_parameters
-from .element_loop import scatter
+from .element_loop import chunk_count, scatter
 
 
 class MatrixFreeElastic:
@@ -29,20 +28,18 @@ class MatrixFreeElastic:
 
     def __init__(self, disc, mesh, regions: dict):
         self.regions = list(regions)
-        elements = np.concatenate([np.asarray(mesh.region(r)) for r in self.regions])
+        parts = [np.asarray(mesh.region(r)) for r in self.regions]
+        elements = np.concatenate(parts)
         b = disc.region_basis(elements, vector=False)
         Gm, Ms, w = column_pass.column_gradients(b)
         conn = np.ascontiguousarray(b.element_dofs.T)
         self.elements = (conn, Gm, np.ascontiguousarray(Gm.T), Ms, w, int(b.X.shape[1]))
-        lame = []
-        for r, mat in regions.items():
-            lame.append(np.tile(lame_parameters(mat.E, mat.nu), (len(mesh.region(r)), 1)))
-        self.lame = np.ascontiguousarray(np.concatenate(lame))
+        self.lame = np.concatenate([np.tile(lame_parameters(m.E, m.nu), (len(el), 1))
+                                    for m, el in zip(regions.values(), parts)])
         self.alive = np.ones(len(elements), dtype=np.uint8)
         self._fe = np.zeros((len(elements), 3, conn.shape[1]))
 
     def add_product(self, x, f) -> None:
         """f += K_regions x (x, f flat over the 3 n_nodes DOFs)."""
-        nchunk = max(1, min(len(self.alive), column_pass.CHUNKS_PER_THREAD * numba.get_num_threads()))
-        column_pass.elastic_forces(self.elements, self.lame, x, self._fe, nchunk)
+        column_pass.elastic_forces(self.elements, self.lame, x, self._fe, chunk_count(len(self.alive)))
         scatter(self.elements[0], self._fe, self.alive, f)
