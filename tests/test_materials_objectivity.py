@@ -10,11 +10,20 @@ from structure.materials.material_point import (MaterialModel, drive, from_voigt
 
 MODELS = {
     "johnson_cook": (jc.JohnsonCook.aluminium_2024_t3(), [0, 1, 2, 3], []),
-    "prony": (pr.Prony.tpu_krystalflex_pe499(), [0], [1 + 6 * i for i in range(17)]),
+    "prony": (pr.Prony.tpu_krystalflex_pe499(), [0], "branches"),
     "mooney_rivlin": (mr.MooneyRivlin.gasket_zhou2019(), [0], []),
     "polycarbonate": (pc.PlasticKinematic.polycarbonate_cwiklak2024(failure_strain=1.0), [0, 1, 2, 3], [4]),
 }
 IDS = list(MODELS)
+
+
+def tensors_of(name, hist):
+    """The symmetric tensors of each history row in the current frame, (rows, k, 6): the back
+    stress; Prony's branch stresses (kept in a frame of their own, ``prony.branch_stresses``)."""
+    cols = MODELS[name][2]
+    if cols == "branches":
+        return np.array([pr.branch_stresses(h) for h in hist])
+    return np.array([[h[j:j + 6] for j in cols] for h in hist]).reshape(len(hist), len(cols), 6)
 
 
 def rotation(axis, angle):
@@ -35,12 +44,13 @@ def histories(n_load=20, n_rot=40, turn=1.5 * np.pi):
 
 @pytest.mark.parametrize("name", IDS)
 def test_objectivity_rigid_rotation(name):
-    model, scalars, tensors = MODELS[name]
+    model, scalars, _ = MODELS[name]
     assert isinstance(model, MaterialModel)
     Fh, Fr, Rs, t = histories()
     sh, hh = drive(model.update, model.params(), Fh, t, model.n_history)
     sr, hr = drive(model.update, model.params(), Fr, t, model.n_history)
     n0 = len(t) - len(Rs)
+    th, tr = tensors_of(name, hh), tensors_of(name, hr)
     scale = np.abs(sh).max()
     assert scale > 1e5
     for k, R in enumerate(Rs):
@@ -51,17 +61,18 @@ def test_objectivity_rigid_rotation(name):
         assert von_mises(sr[i]) == pytest.approx(von_mises(sh[i]), rel=1e-12, abs=1e-9 * scale)
         assert pressure(sr[i]) == pytest.approx(pressure(sh[i]), rel=1e-12, abs=1e-9 * scale)
         np.testing.assert_allclose(hr[i, scalars], hh[i, scalars], rtol=1e-11, atol=1e-300)
-        for j in tensors:   # back stress, Prony branch stresses rotate too
-            hs = np.abs(hh[:, j:j + 6]).max() + 1e-300
-            np.testing.assert_allclose(from_voigt(hr[i, j:j + 6]),
-                                       R @ from_voigt(hh[i, j:j + 6]) @ R.T, atol=1e-12 * hs)
+        for j in range(th.shape[1]):   # back stress, Prony branch stresses rotate too
+            hs = np.abs(th[:, j]).max() + 1e-300
+            np.testing.assert_allclose(from_voigt(tr[i, j]), R @ from_voigt(th[i, j]) @ R.T,
+                                       atol=1e-12 * hs)
     if name in ("johnson_cook", "polycarbonate"):
         assert hh[n0, 0] > 0.0          # the pre-stress is plastic
     # a rigid rotation of a virgin point produces no stress at all
     Fv = np.array([np.eye(3)] + [R for R in Rs])
     sv, hv = drive(model.update, model.params(), Fv, t[: len(Fv)], model.n_history)
     assert np.abs(sv).max() <= 1e-9 * scale
-    assert np.abs(hv).max() <= 1e-9 * max(scale, 1.0)
+    assert np.abs(hv[:, scalars]).max() <= 1e-9 * max(scale, 1.0)
+    assert np.abs(tensors_of(name, hv)).max(initial=0.0) <= 1e-9 * max(scale, 1.0)
 
 
 @pytest.mark.parametrize("name", IDS)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from structure.materials import prony as pr
-from structure.materials.material_point import drive
+from structure.materials.material_point import drive, from_voigt, kinematics
 
 TPU = pr.Prony.tpu_krystalflex_pe499(G0=1.0e9)
 G = np.array(TPU.g)
@@ -59,6 +59,45 @@ def test_prony_storage_and_loss_moduli(omega):
     w_cycle = hist[n_per * per, 0] - hist[(n_per - 1) * per, 0]
     assert w_cycle == pytest.approx(np.pi * Gpp_a * g0 ** 2, rel=1e-3)
     assert np.all(np.diff(hist[:, 0]) >= 0.0)
+
+
+def each_branch_rotated(F, t):
+    """The recursion of the module docstring as written, in numpy: every branch stress turned by
+    the step's Hughes-Winget Q, then h_i = exp(-x) Q h_i Q^T + 2 G0 g_i (1 - exp(-x))/x dev(De);
+    returns sigma (m, 3, 3) and the branch stresses (m, N, 3, 3)."""
+    h = np.zeros((len(G), 3, 3))
+    sig, hs = [np.zeros((3, 3))], [h]
+    for k in range(1, len(t)):
+        de, q, _ = kinematics(F[k], F[k - 1])
+        Q, D = np.reshape(q, (3, 3)), from_voigt(np.array(de))
+        c = D - np.trace(D) / 3 * np.eye(3)
+        x = (t[k] - t[k - 1]) / TAU
+        a = Q @ h @ Q.T
+        h = np.exp(-x)[:, None, None] * a + (2 * TPU.G0 * G * -np.expm1(-x) / x)[:, None, None] * c
+        sig.append(Q @ sig[-1] @ Q.T + 2 * TPU.G0 * TPU.g_inf * c + (h - a).sum(0)
+                   + TPU.K * np.trace(D) * np.eye(3))
+        hs.append(h)
+    return np.array(sig), np.array(hs)
+
+
+def test_prony_branch_frame_equals_turning_every_branch():
+    """The kernel keeps the branch stresses in a frame that turns with the material (two
+    rotations a point instead of one a branch); over 300 steps of stretch, shear and 2.4 rad of
+    turning, the stress and every branch stress equal the plain recursion's to round-off."""
+    from scipy.spatial.transform import Rotation
+    rng = np.random.default_rng(3)
+    t = np.cumsum(np.r_[0.0, rng.uniform(1e-8, 3e-7, 300)])
+    A = np.array([[1.0, 0.3, 0.0], [0.3, -0.5, 0.1], [0.0, 0.1, -0.4]])
+    F = np.array([Rotation.from_rotvec([0.3 * np.sin(k / 30), 0.008 * k, -0.004 * k]).as_matrix()
+                  @ (np.eye(3) + 0.05 * np.sin(k / 40) * A) for k in range(len(t))])
+    sig, hist = drive(TPU.update, TPU.params(), F, t, TPU.n_history)
+    ref, h_ref = each_branch_rotated(F, t)
+    scale = np.abs(ref).max()
+    assert scale > 1e8
+    np.testing.assert_allclose(from_voigt(sig), ref, atol=1e-12 * scale)
+    for k in (100, 200, 300):
+        np.testing.assert_allclose(from_voigt(pr.branch_stresses(hist[k])), h_ref[k],
+                                   atol=1e-12 * np.abs(h_ref).max())
 
 
 def test_prony_bulk_from_poisson_and_time_step_modulus():

@@ -1,4 +1,4 @@
-"""The Johnson-Cook element pass of ``LargeDeformation`` with the points of an element side by side.
+"""The Johnson-Cook and Prony element pass of ``LargeDeformation``, an element's points side by side.
 
 The same total-Lagrangian pass as ``element_loop`` (its docstring has the equations: F = I + H M,
 the material update, P = sigma cof(F), the trapezoidal work, f_a = sum_q w P M^T G_a), arranged
@@ -14,16 +14,18 @@ so that the compiler vectorises it:
   columns: Hex2's 27 points and a padding point that stays at F = I, sigma = 0, w = 0), in loops
   the compiler turns into AVX2 code (``error_model="numpy"``: no Python zero-division checks;
   one scratch array with rows a fixed length apart, so it sees the rows do not overlap);
-* **the material**: Johnson-Cook's elastic predictor (``johnson_cook.trial``) over the points
-  side by side too, its radial return (``radial_return``) one point at a time, cheap where the
-  trial stress stays below the yield stress.
+* **the material** (``column_materials``): the parts of its update without a history side by
+  side too (Johnson-Cook's elastic predictor; Prony's rotations), the rest one point at a time
+  (Johnson-Cook's radial return, cheap below the yield stress; Prony's branch recursion, over
+  the history in place).
 
 The blocks are dealt to the chunks of a prange in turn (block b to chunk b mod nchunk), so a
 yielding region, where the return costs most, is shared by the threads. The element forces are
-then added by ``element_loop.scatter``. Only Johnson-Cook runs here: the other models' point
-updates are scalar code, and copying their state through the scratch measured slower than
-``element_loop``'s point-by-point pass (plastic kinematic 0.95x, Mooney-Rivlin 0.89-0.92x, Prony
-with its 103-number history 0.87x). ``elastic_forces`` is the same blocks and stages without a
+then added by ``element_loop.scatter``. Only Johnson-Cook and Prony run here: the other models'
+point updates are scalar code, and copying their state through the scratch measured slower than
+``element_loop``'s point-by-point pass (plastic kinematic 0.95x, Mooney-Rivlin 0.89-0.92x; Prony
+with its 103-number history copied through the scratch 0.87x, before its branches were kept in a
+frame of their own). ``elastic_forces`` is the same blocks and stages without a
 state, with Hooke's law: the matrix-free K x of ``matrix_free``. Units: SI.
 """
 from __future__ import annotations
@@ -31,14 +33,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..materials import johnson_cook
-from .element_loop import chunk_count, first_piola, scatter, stamp_with_materials
+from . import column_materials
+from .column_materials import (F_NEW, F_OLD, JM, NQ, PIOLA, PM, ROWS, SIGMA, WORK, column6, column9,
+                               material_points)
+from .element_loop import chunk_count, first_piola, scatter, step_work, stamp_with_materials
 
 NB = 32                   # elements per block (module docstring: below OpenBLAS's threading size)
-NQ = 28                   # scratch columns: an element's points, padded (at most 28)
-# scratch rows: new F, old F, old P / new P, sigma, trial von Mises stress, J, work, w P M^T
-F_NEW, F_OLD, PIOLA, SIGMA, QTR, JM, WORK, PM = 0, 9, 18, 27, 33, 34, 35, 36
-ROWS = 45
 
 
 def column_gradients(basis):
@@ -114,44 +114,6 @@ def load_state(S, F, P, sigma, k0, nq):
                 S[(PIOLA + 3 * i + j) * NQ + q] = P[k, i, j]
         for i in range(6):
             S[(SIGMA + i) * NQ + q] = sigma[k, i]
-
-
-@njit(cache=True, inline="always")
-def column6(S, row, q):
-    """S's rows row .. row + 5 at point q as a tuple."""
-    return (S[row * NQ + q], S[(row + 1) * NQ + q], S[(row + 2) * NQ + q],
-            S[(row + 3) * NQ + q], S[(row + 4) * NQ + q], S[(row + 5) * NQ + q])
-
-
-@njit(cache=True, inline="always")
-def column9(S, row, q):
-    """S's rows row .. row + 8 at point q as a tuple (a row-major 3 x 3)."""
-    return (S[row * NQ + q], S[(row + 1) * NQ + q], S[(row + 2) * NQ + q],
-            S[(row + 3) * NQ + q], S[(row + 4) * NQ + q], S[(row + 5) * NQ + q],
-            S[(row + 6) * NQ + q], S[(row + 7) * NQ + q], S[(row + 8) * NQ + q])
-
-
-@njit(cache=True, error_model="numpy")
-def johnson_cook_points(params, dt, S, hist, k0, nq):
-    """Johnson-Cook at all of an element's points: the elastic predictor side by side, then the
-    radial return where a point yields."""
-    for q in range(NQ):
-        a, qtr, jm = johnson_cook.trial(params, column9(S, F_NEW, q), column9(S, F_OLD, q),
-                                        column6(S, SIGMA, q))
-        for i in range(6):
-            S[(SIGMA + i) * NQ + q] = a[i]
-        S[QTR * NQ + q] = qtr
-        S[JM * NQ + q] = jm
-    for q in range(nq):
-        k = k0 + q
-        f, h = johnson_cook.radial_return(params, dt, S[QTR * NQ + q], S[JM * NQ + q],
-                                          (hist[k, 0], hist[k, 1], hist[k, 2], hist[k, 3]))
-        for i in range(4):
-            hist[k, i] = h[i]
-        if f != 1.0:
-            a = johnson_cook.scale_deviator(column6(S, SIGMA, q), f)
-            for i in range(6):
-                S[(SIGMA + i) * NQ + q] = a[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -241,11 +203,13 @@ def _scratch(nn, nq):
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def johnson_cook_forces(params, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk):
-    """One element pass (module docstring) over the live elements. ``elements`` = (conn, Gm,
-    Gm^T, Ms, w, alive, nq) of ``column_gradients``, read only; the arrays the pass writes (F,
-    sigma, hist, P, wint, fe) come on their own (a prange loop's writes to an array unpacked
-    from a tuple are lost in numba 0.68.1: docs/architecture.md)."""
+def material_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk):
+    """One element pass (module docstring) over the live elements. ``material`` = (id, params,
+    the step's work: ``column_materials.material_points``); ``elements`` = (conn, Gm, Gm^T, Ms,
+    w, alive, nq) of ``column_gradients``, read only; the arrays the pass writes (F, sigma, hist,
+    P, wint, fe) come on their own (a prange loop's writes to an array unpacked from a tuple are
+    lost in numba 0.68.1: docs/architecture.md)."""
+    mid, params, work = material
     conn, Gm, GmT, Ms, w, alive, nq = elements
     ne, nn = conn.shape[0], conn.shape[1]
     nblocks = (ne + NB - 1) // NB
@@ -259,7 +223,7 @@ def johnson_cook_forces(params, elements, u, dt, F, sigma, hist, P, wint, fe, nc
                     continue
                 deformation(S, Hb, r, Ms, e, 1.0)
                 load_state(S, F, P, sigma, e * nq, nq)
-                johnson_cook_points(params, dt, S, hist, e * nq, nq)
+                material_points(mid, params, work, dt, S, hist, e * nq, nq)
                 piola(S, Ms, w, e)
                 to_block(S, Pb, r)
                 store_state(S, F, P, sigma, wint, e * nq, nq)
@@ -279,7 +243,7 @@ def hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb):
 def elastic_forces(elements, lame, x, fe, nchunk):
     """The element forces of linear elasticity at displacement x, f_a = sum_q w sigma dN_a/dX
     with sigma = lam tr(eps) I + 2 mu eps of eps = sym(grad x) (the element's K x, matrix-free):
-    the blocks and stages of ``johnson_cook_forces`` without a state. ``elements`` = (conn, Gm,
+    the blocks and stages of ``material_forces`` without a state. ``elements`` = (conn, Gm,
     Gm^T, Ms, w, nq), ``lame`` (nel, 2) = (lam, mu) per element."""
     conn, Gm, GmT, Ms, w, nq = elements
     for ch in prange(nchunk):
@@ -291,15 +255,18 @@ def elastic_forces(elements, lame, x, fe, nchunk):
 
 
 def run(c, u, dt, f_int) -> None:
-    """``LargeDeformation.add_force`` of a Johnson-Cook region: the element pass, the scatter."""
+    """``LargeDeformation.add_force`` of a Johnson-Cook or Prony region: the element pass, the
+    scatter."""
     element_pass(c, u, dt)
     scatter(c.conn, c._fe, c.alive, f_int)
 
 
 def element_pass(c, u, dt) -> None:
-    """``johnson_cook_forces`` over the elements of ``LargeDeformation`` ``c``."""
-    johnson_cook_forces(c.params, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp), u, dt, c.F,
+    """``material_forces`` over the elements of ``LargeDeformation`` ``c``."""
+    material = (c.material_id, c.params, step_work(c.material_id, c.params, dt))
+    material_forces(material, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp), u, dt, c.F,
                         c.sigma, c.hist, c.P, c.wint, c._fe, chunk_count(c.n_elements))
 
 
-stamp_with_materials(johnson_cook_forces)
+stamp_with_materials(material_forces, column_materials)
+stamp_with_materials(elastic_forces, column_materials)

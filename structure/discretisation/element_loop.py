@@ -24,13 +24,14 @@ products, vectorised) differ from those with stored gradients by round-off only.
 
 The material update runs inline, chosen by an integer id (``MATERIALS``: the models' own
 ``update`` functions; Prony's with its per-step factors computed once per call). Johnson-Cook
-runs ``column_pass`` instead, this pass with an element's points side by side, whose elastic
-predictor vectorises (here only on elements of more than its 28 points). A model not in the
+and Prony run ``column_pass`` instead, this pass with an element's points side by side, whose
+history-free stages vectorise (here only on elements of more than its 28 points). A model not in the
 table runs the unfused path of ``large_deformation`` (its ``update_batch``).
 
 Numba keys a kernel's disk cache on its own file only: the fused kernel's cache stamp also holds
-the material modules' stamps, so editing a material module recompiles it (an edit of a helper in
-``material_point`` still needs the cache files deleted, docs/architecture.md). Units: SI.
+the material modules' stamps and ``material_point``'s (their shared helpers), so editing one
+recompiles it (``stamp_with_materials``; a kernel that calls into another module of its own
+passes that module too). Units: SI.
 """
 from __future__ import annotations
 
@@ -40,7 +41,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from ..materials import johnson_cook, mooney_rivlin, polycarbonate, prony
+from ..materials import johnson_cook, material_point, mooney_rivlin, polycarbonate, prony
 from ..materials.material_point import rows9
 
 
@@ -224,9 +225,11 @@ def run_fused(c, u, dt, f_int) -> None:
     scatter(c.conn, c._fe, c.alive, f_int)
 
 
-def stamp_with_materials(kernel) -> None:
-    """Add the material modules' (mtime, size) to the kernel's cache stamp (module docstring)."""
-    files = [m.__file__ for m in (johnson_cook, polycarbonate, prony, mooney_rivlin)]
+def stamp_with_materials(kernel, *modules) -> None:
+    """Add the material modules' (mtime, size), and those of ``modules``, to the kernel's cache
+    stamp (module docstring)."""
+    files = [m.__file__ for m in (material_point, johnson_cook, polycarbonate, prony, mooney_rivlin,
+                                  *modules)]
     cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):
         st = tuple((os.stat(p).st_mtime, os.stat(p).st_size) for p in files)

@@ -19,9 +19,12 @@ G0 is **assumed** 1.0 GPa ([Zhou2019] does not print it). K defaults to the isot
 nu = 0.485 and the instantaneous modulus G0 (g_inf + sum g_i): K = 2 G (1 + nu) / (3 (1 - 2 nu)),
 about 33 GPa for G0 = 1 GPa; pass ``K`` to override.
 
-hist layout (n_history = 1 + 6 N):
-    0               dissipated energy density (J/m^3 of reference volume), >= 0
-    1 + 6 i ... +6  Voigt deviatoric stress h_i of branch i (Pa), i = 0 .. N-1
+hist layout (n_history = 10 + 6 N):
+    0                dissipated energy density (J/m^3 of reference volume), >= 0
+    1 ... 9          R - I, the frame the branch stresses are kept in (row-major; ``update_prepared``)
+    10 + m N + i     Voigt component m of the deviatoric stress of branch i in that frame
+                     (Pa), i = 0 .. N-1 (component-major: a component of all branches is a vector)
+                     (``branch_stresses`` gives them in the current frame)
 params layout: K, G0, g_inf, N, g_1..g_N, tau_1..tau_N.
 """
 from __future__ import annotations
@@ -34,7 +37,7 @@ from numba import njit, prange
 
 from meshes.validation import fail, number
 
-from .material_point import WaveSpeed, kinematics, point_kernels, rotate_voigt
+from .material_point import WaveSpeed, hughes_winget, point_kernels, rotated, rows9
 
 _OWNER = "Prony"
 
@@ -105,7 +108,7 @@ class Prony(WaveSpeed):
 
     @property
     def n_history(self) -> int:
-        return 1 + 6 * self.n_terms
+        return 10 + 6 * self.n_terms
 
     def instantaneous_shear_modulus(self) -> float:
         return self.G0 * (self.g_inf + sum(self.g))
@@ -142,19 +145,23 @@ def _factors(x):
 
 @njit(cache=True)
 def step_factors(params, dt):
-    """Each branch's step coefficients from ``_factors(dt / tau_i)``, (5, N): exp(-x),
+    """Each branch's step coefficients from ``_factors(dt / tau_i)``, (7, max(N, 2)): exp(-x),
     2 G_i (1 - exp(-x)) / x and the three dissipation factors 2 G_i phi/x^2, E1^2/x,
-    E2 / (2 G_i) (0 for G_i = 0); the same at every point of a step, so a batch computes them
-    once."""
+    E2 / (2 G_i) (0 for G_i = 0); row 5 holds the sums of rows 2 and 1 (in columns 0 and 1),
+    row 6 exp(-x) - 1 (from expm1: its digits where x is small). The same at every point of a
+    step, so a batch computes them once."""
     G0 = params[1]; N = int(params[3])
-    out = np.zeros((5, N))
+    out = np.zeros((7, max(N, 2)))
     for i in range(N):
-        ex, gam, phi_x2, e1sq_x, e2 = _factors(dt / params[4 + N + i])
+        x = dt / params[4 + N + i]
+        ex, gam, phi_x2, e1sq_x, e2 = _factors(x)
         Gi = G0 * params[4 + i]
         out[0, i] = ex
         out[1, i] = 2.0 * Gi * gam
         if Gi > 0.0:
             out[2, i] = 2.0 * Gi * phi_x2; out[3, i] = e1sq_x; out[4, i] = e2 / (2.0 * Gi)
+        out[5, 0] += out[2, i]; out[5, 1] += out[1, i]
+        out[6, i] = math.expm1(-x) if x > 0.0 else 0.0
     return out
 
 
@@ -164,62 +171,126 @@ def update(params, F_new, F_old, dt, sigma, hist):
     update_prepared(params, step_factors(params, dt), F_new, F_old, sigma, hist)
 
 
-@njit(cache=True, fastmath={"reassoc", "contract"})
-def update_prepared(params, fac, F_new, F_old, sigma, hist):
-    """``update`` with the step's branch constants ``fac = step_factors(params, dt)``; the loop
-    over the branches has no branch of its own and runs on whole vectors (reassociated sums).
+@njit(cache=True, inline="always")
+def turned_frame(q, dr):
+    """R_new = Q R_old (row-major 9-tuples) of the branches' frame, from dr = R_old - I (the
+    history stores R - I: a zero history is the identity frame, and small turns keep their
+    digits)."""
+    r = (1.0 + dr[0], dr[1], dr[2], dr[3], 1.0 + dr[4], dr[5], dr[6], dr[7], 1.0 + dr[8])
+    return (q[0] * r[0] + q[1] * r[3] + q[2] * r[6], q[0] * r[1] + q[1] * r[4] + q[2] * r[7],
+            q[0] * r[2] + q[1] * r[5] + q[2] * r[8], q[3] * r[0] + q[4] * r[3] + q[5] * r[6],
+            q[3] * r[1] + q[4] * r[4] + q[5] * r[7], q[3] * r[2] + q[4] * r[5] + q[5] * r[8],
+            q[6] * r[0] + q[7] * r[3] + q[8] * r[6], q[6] * r[1] + q[7] * r[4] + q[8] * r[7],
+            q[6] * r[2] + q[7] * r[5] + q[8] * r[8])
 
-    Dissipation of branch i over the step, with a = rotated h_i(n), c = deviatoric De, x = dt/tau:
-    2 G_i c:c phi/x^2 + a:c E1^2/x + a:a E2 / (2 G_i), the exact integral of h:h/(2 G_i tau)."""
-    K = params[0]; G0 = params[1]; ginf = params[2]; N = int(params[3])
-    de, q, jm = kinematics(F_new, F_old)
-    rotate_voigt(q, sigma, 0)
+
+@njit(cache=True, inline="always")
+def transposed(r):
+    """R^T of a row-major 9-tuple."""
+    return (r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8])
+
+
+@njit(cache=True, inline="always")
+def predictor(params, fac, fn, fo, s, dr):
+    """Everything of a step but the branches, from F_new, F_old (row-major 9-tuples), the old
+    stress s (Voigt) and the old frame dr = R - I: (sigma without the branches' change, the new
+    frame R, the deviatoric De in that frame cf, the branches' c:c dissipation, J).
+    sigma here is Q s Q^T + (2 G0 g_inf + sum_i b_i) c + K tr(De) I. Straight-line code (the
+    column pass runs it over an element's points at once)."""
+    K = params[0]; two_g = 2.0 * params[1] * params[2] + fac[5, 1]
+    de, q, jm = hughes_winget(fn, fo)
+    a = rotated(q, s)
+    r = turned_frame(q, dr)
     tr = de[0] + de[1] + de[2]
-    mean = (sigma[0] + sigma[1] + sigma[2]) / 3.0
-    c0 = de[0] - tr / 3.0; c1 = de[1] - tr / 3.0; c2 = de[2] - tr / 3.0
-    c3 = de[3]; c4 = de[4]; c5 = de[5]
-    cc = c0 * c0 + c1 * c1 + c2 * c2 + 2.0 * (c3 * c3 + c4 * c4 + c5 * c5)
-    # long-term deviator s_inf = dev(sigma) - sum a_i + 2 G0 g_inf c; then + sum h_i
-    two_g = 2.0 * G0 * ginf
-    s0 = sigma[0] - mean + two_g * c0; s1 = sigma[1] - mean + two_g * c1
-    s2 = sigma[2] - mean + two_g * c2; s3 = sigma[3] + two_g * c3
-    s4 = sigma[4] + two_g * c4; s5 = sigma[5] + two_g * c5
-    q0, q1, q2, q3, q4, q5, q6, q7, q8 = q
-    diss = 0.0
+    c = (de[0] - tr / 3.0, de[1] - tr / 3.0, de[2] - tr / 3.0, de[3], de[4], de[5])
+    cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2] + 2.0 * (c[3] * c[3] + c[4] * c[4] + c[5] * c[5])
+    p = K * tr
+    sigma = (a[0] + two_g * c[0] + p, a[1] + two_g * c[1] + p, a[2] + two_g * c[2] + p,
+             a[3] + two_g * c[3], a[4] + two_g * c[4], a[5] + two_g * c[5])
+    return sigma, r, rotated(transposed(r), c), cc * fac[5, 0], jm
+
+
+@njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _component(hist, k, N, fac, cm):
+    """One Voigt component of all N branches, hist[k:k+N], in place: a -> exp(-x) a + b cm (one
+    vector loop over the branches); returns sum a E1^2/x, sum a^2 E2/(2 G_i) and
+    sum (exp(-x) - 1) a of the old values."""
+    s3 = 0.0; s4 = 0.0; dm = 0.0
     for i in range(N):
-        k = 1 + 6 * i
-        # a = Q h_i Q^T (``rotate_voigt``, inline)
-        x00 = hist[k]; x11 = hist[k + 1]; x22 = hist[k + 2]
-        x12 = hist[k + 3]; x02 = hist[k + 4]; x01 = hist[k + 5]
-        t00 = q0 * x00 + q1 * x01 + q2 * x02
-        t01 = q0 * x01 + q1 * x11 + q2 * x12
-        t02 = q0 * x02 + q1 * x12 + q2 * x22
-        t10 = q3 * x00 + q4 * x01 + q5 * x02
-        t11 = q3 * x01 + q4 * x11 + q5 * x12
-        t12 = q3 * x02 + q4 * x12 + q5 * x22
-        t20 = q6 * x00 + q7 * x01 + q8 * x02
-        t21 = q6 * x01 + q7 * x11 + q8 * x12
-        t22 = q6 * x02 + q7 * x12 + q8 * x22
-        a0 = t00 * q0 + t01 * q1 + t02 * q2
-        a1 = t10 * q3 + t11 * q4 + t12 * q5
-        a2 = t20 * q6 + t21 * q7 + t22 * q8
-        a3 = t10 * q6 + t11 * q7 + t12 * q8
-        a4 = t00 * q6 + t01 * q7 + t02 * q8
-        a5 = t00 * q3 + t01 * q4 + t02 * q5
-        ex = fac[0, i]; b = fac[1, i]
-        ac = a0 * c0 + a1 * c1 + a2 * c2 + 2.0 * (a3 * c3 + a4 * c4 + a5 * c5)
-        aa = a0 * a0 + a1 * a1 + a2 * a2 + 2.0 * (a3 * a3 + a4 * a4 + a5 * a5)
-        diss += cc * fac[2, i] + ac * fac[3, i] + aa * fac[4, i]
-        h0 = ex * a0 + b * c0; h1 = ex * a1 + b * c1; h2 = ex * a2 + b * c2
-        h3 = ex * a3 + b * c3; h4 = ex * a4 + b * c4; h5 = ex * a5 + b * c5
-        hist[k] = h0; hist[k + 1] = h1; hist[k + 2] = h2
-        hist[k + 3] = h3; hist[k + 4] = h4; hist[k + 5] = h5
-        s0 += h0 - a0; s1 += h1 - a1; s2 += h2 - a2
-        s3 += h3 - a3; s4 += h4 - a4; s5 += h5 - a5
-    mean += K * tr
-    sigma[0] = s0 + mean; sigma[1] = s1 + mean; sigma[2] = s2 + mean
-    sigma[3] = s3; sigma[4] = s4; sigma[5] = s5
-    hist[0] += jm * max(diss, 0.0)
+        a = hist[k + i]
+        s3 += a * fac[3, i]; s4 += a * a * fac[4, i]; dm += fac[6, i] * a
+        hist[k + i] = fac[0, i] * a + fac[1, i] * cm
+    return s3, s4, dm
+
+
+@njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def branches(hist, N, fac, cf):
+    """The branch update of one point's history row in place, given the deviatoric De in the
+    frame cf: (the branches' a:c and a:a dissipation, sum_i (exp(-x_i) - 1) hf_i(n) in the frame)."""
+    s30, s40, d0 = _component(hist, 10, N, fac, cf[0])
+    s31, s41, d1 = _component(hist, 10 + N, N, fac, cf[1])
+    s32, s42, d2 = _component(hist, 10 + 2 * N, N, fac, cf[2])
+    s33, s43, d3 = _component(hist, 10 + 3 * N, N, fac, cf[3])
+    s34, s44, d4 = _component(hist, 10 + 4 * N, N, fac, cf[4])
+    s35, s45, d5 = _component(hist, 10 + 5 * N, N, fac, cf[5])
+    diss = (cf[0] * s30 + cf[1] * s31 + cf[2] * s32 + s40 + s41 + s42
+            + 2.0 * (cf[3] * s33 + cf[4] * s34 + cf[5] * s35 + s43 + s44 + s45))
+    return diss, (d0, d1, d2, d3, d4, d5)
+
+
+@njit(cache=True, inline="always")
+def relaxed(sigma, r, d):
+    """sigma + R d R^T: the predictor's stress plus the branches' change, turned out of the frame."""
+    t = rotated(r, d)
+    return (sigma[0] + t[0], sigma[1] + t[1], sigma[2] + t[2], sigma[3] + t[3], sigma[4] + t[4],
+            sigma[5] + t[5])
+
+
+@njit(cache=True)
+def update_prepared(params, fac, F_new, F_old, sigma, hist):
+    """``update`` with the step's branch constants ``fac = step_factors(params, dt)``:
+    ``predictor``, ``branches``, ``relaxed``.
+
+    The branch stresses are kept in a frame R that turns with the material (R_{n+1} = Q R_n, Q
+    the step's Hughes-Winget rotation): h_i = R hf_i R^T. Then Q h_i Q^T = R_{n+1} hf_i R_{n+1}^T,
+    and the recursion of the module docstring becomes, with cf = R_{n+1}^T c R_{n+1},
+
+        hf_i(n+1) = exp(-x) hf_i(n) + 2 G0 g_i (1 - exp(-x)) / x  cf,
+
+    the same numbers as rotating every branch every step, for two rotations per point instead
+    of one per branch. The deviator is s(n+1) = dev(Q sigma Q^T) + 2 G0 g_inf c
+    + R [sum_i (exp(-x_i) - 1) hf_i(n)] R^T + (sum_i b_i) c.
+
+    Dissipation of branch i over the step, with a = hf_i(n), c = cf (the inner products are the
+    same in either frame), x = dt/tau: 2 G_i c:c phi/x^2 + a:c E1^2/x + a:a E2 / (2 G_i), the
+    exact integral of h:h/(2 G_i tau)."""
+    s, r, cf, diss0, jm = predictor(params, fac, rows9(F_new), rows9(F_old),
+                                    (sigma[0], sigma[1], sigma[2], sigma[3], sigma[4], sigma[5]),
+                                    (hist[1], hist[2], hist[3], hist[4], hist[5], hist[6], hist[7],
+                                     hist[8], hist[9]))
+    store_frame(hist, r)
+    diss, d = branches(hist, int(params[3]), fac, cf)
+    t = relaxed(s, r, d)
+    for i in range(6):
+        sigma[i] = t[i]
+    hist[0] += jm * max(diss0 + diss, 0.0)
+
+
+@njit(cache=True, inline="always")
+def store_frame(hist, r):
+    """hist[1:10] = R - I."""
+    for m in range(9):
+        hist[1 + m] = r[m] - (1.0 if m % 4 == 0 else 0.0)
+
+
+def branch_stresses(hist) -> np.ndarray:
+    """The branch stresses h_i = R hf_i R^T (Voigt, Pa) of one point's history row, (N, 6)."""
+    hist = np.asarray(hist, dtype=np.float64)
+    R = np.eye(3) + hist[1:10].reshape(3, 3)
+    hf = hist[10:].reshape(6, -1).T                           # (N, 6)
+    idx = ((0, 5, 4), (5, 1, 3), (4, 3, 2))
+    t = R @ hf[:, idx] @ R.T                                  # (N, 3, 3)
+    return np.stack([t[:, 0, 0], t[:, 1, 1], t[:, 2, 2], t[:, 1, 2], t[:, 0, 2], t[:, 0, 1]], 1)
 
 
 @njit(parallel=True, cache=True)

@@ -1,0 +1,111 @@
+"""The scratch of the column pass and the material stages over it (Johnson-Cook, Prony).
+
+``column_pass`` computes an element's points side by side over one scratch array: one row per
+quantity, one column per point (NQ = 28 columns: Hex2's 27 points and a padding point that stays
+at F = I, sigma = 0, w = 0). This module holds the row layout and each material's stage at all of
+an element's points, arranged as its physics allows:
+
+* **Johnson-Cook**: the elastic predictor (``johnson_cook.trial``) side by side, the radial
+  return (``johnson_cook.radial_return``) one point at a time, cheap where the trial stress stays
+  below the yield stress.
+* **Prony**: the rotation of the stress and of the branches' frame and the deviatoric rate in
+  that frame (``prony.predictor``) side by side; the branch recursion (``prony.branches``) one
+  point at a time, over the point's history row in place (each Voigt component of all branches
+  is one vector loop); the branches' change turned out of the frame (``prony.relaxed``) side by
+  side again. Only the frame (9 numbers) goes through the scratch, not the 6 N branch stresses.
+
+Units: SI.
+"""
+from __future__ import annotations
+
+from numba import njit
+
+from ..materials import johnson_cook, prony
+from .element_loop import JOHNSON_COOK
+
+NQ = 28                   # scratch columns: an element's points, padded (at most 28)
+# scratch rows: new F, old F, old P / new P, sigma, trial von Mises stress (J-C) or the c:c
+# dissipation (Prony), J, work, w P M^T, Prony's frame R - I and its rate / branch change
+F_NEW, F_OLD, PIOLA, SIGMA, QTR, JM, WORK, PM, FRAME, CF = 0, 9, 18, 27, 33, 34, 35, 36, 45, 54
+ROWS = 60
+
+
+@njit(cache=True, inline="always")
+def column6(S, row, q):
+    """S's rows row .. row + 5 at point q as a tuple."""
+    return (S[row * NQ + q], S[(row + 1) * NQ + q], S[(row + 2) * NQ + q],
+            S[(row + 3) * NQ + q], S[(row + 4) * NQ + q], S[(row + 5) * NQ + q])
+
+
+@njit(cache=True, inline="always")
+def column9(S, row, q):
+    """S's rows row .. row + 8 at point q as a tuple (a row-major 3 x 3)."""
+    return (S[row * NQ + q], S[(row + 1) * NQ + q], S[(row + 2) * NQ + q],
+            S[(row + 3) * NQ + q], S[(row + 4) * NQ + q], S[(row + 5) * NQ + q],
+            S[(row + 6) * NQ + q], S[(row + 7) * NQ + q], S[(row + 8) * NQ + q])
+
+
+@njit(cache=True, inline="always")
+def put(S, row, q, values):
+    """S's rows row .. row + len(values) - 1 at point q = values (a tuple)."""
+    for i in range(len(values)):
+        S[(row + i) * NQ + q] = values[i]
+
+
+@njit(cache=True, error_model="numpy")
+def material_points(mid, params, work, dt, S, hist, k0, nq):
+    """The material stage of model ``mid`` (``element_loop``'s ids: Johnson-Cook or Prony) at an
+    element's points k0 .. k0 + nq - 1; ``work`` = ``element_loop.step_work`` of the step."""
+    if mid == JOHNSON_COOK:
+        johnson_cook_points(params, dt, S, hist, k0, nq)
+    else:
+        prony_points(params, work, S, hist, k0, nq)
+
+
+@njit(cache=True, error_model="numpy")
+def johnson_cook_points(params, dt, S, hist, k0, nq):
+    """Johnson-Cook at all of an element's points: the elastic predictor side by side, then the
+    radial return where a point yields."""
+    for q in range(NQ):
+        a, qtr, jm = johnson_cook.trial(params, column9(S, F_NEW, q), column9(S, F_OLD, q),
+                                        column6(S, SIGMA, q))
+        put(S, SIGMA, q, a)
+        S[QTR * NQ + q] = qtr
+        S[JM * NQ + q] = jm
+    for q in range(nq):
+        k = k0 + q
+        f, h = johnson_cook.radial_return(params, dt, S[QTR * NQ + q], S[JM * NQ + q],
+                                          (hist[k, 0], hist[k, 1], hist[k, 2], hist[k, 3]))
+        for i in range(4):
+            hist[k, i] = h[i]
+        if f != 1.0:
+            put(S, SIGMA, q, johnson_cook.scale_deviator(column6(S, SIGMA, q), f))
+
+
+@njit(cache=True, error_model="numpy")
+def prony_points(params, fac, S, hist, k0, nq):
+    """Prony at all of an element's points (module docstring); ``fac`` = ``prony.step_factors``."""
+    for q in range(nq):
+        for m in range(9):
+            S[(FRAME + m) * NQ + q] = hist[k0 + q, 1 + m]
+    for q in range(NQ):
+        s, r, cf, diss0, jm = prony.predictor(params, fac, column9(S, F_NEW, q),
+                                              column9(S, F_OLD, q), column6(S, SIGMA, q),
+                                              column9(S, FRAME, q))
+        put(S, SIGMA, q, s)
+        put(S, CF, q, cf)
+        put(S, FRAME, q, (r[0] - 1.0, r[1], r[2], r[3], r[4] - 1.0, r[5], r[6], r[7], r[8] - 1.0))
+        S[QTR * NQ + q] = diss0
+        S[JM * NQ + q] = jm
+    n = int(params[3])
+    for q in range(nq):
+        h = hist[k0 + q]
+        diss, d = prony.branches(h, n, fac, column6(S, CF, q))
+        h[0] += S[JM * NQ + q] * max(S[QTR * NQ + q] + diss, 0.0)
+        for m in range(9):
+            h[1 + m] = S[(FRAME + m) * NQ + q]
+        put(S, CF, q, d)
+    for q in range(NQ):
+        dr = column9(S, FRAME, q)
+        r = (1.0 + dr[0], dr[1], dr[2], dr[3], 1.0 + dr[4], dr[5], dr[6], dr[7], 1.0 + dr[8])
+        put(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), r, column6(S, CF, q)))
