@@ -60,14 +60,16 @@ def line(label, s) -> str:
             f"{s['steps']} bird / {s['target_steps']} structure steps, peak RSS {s['peak_rss_MiB']:.0f} MiB")
 
 
-def same_figures(now, was, rev) -> str:
-    """The largest relative difference of the runs' headline figures (the summary's peaks and
-    impulse), to see that a speed change left the results alone."""
+def same_figures(now, was, rev, shown=5) -> str:
+    """The largest relative differences of the runs' headline figures (the summary's peaks and
+    impulse), to see that a speed change left the results alone or by how much it moved them."""
     keys = [k for k in now.get("peaks", {}) if k in was.get("peaks", {})]
     pairs = [(k, now["peaks"][k], was["peaks"][k]) for k in keys] + [("impulse_Ns", now["impulse_Ns"], was["impulse_Ns"])]
-    rel = [(abs(a - b) / max(abs(b), 1e-300), k) for k, a, b in pairs if isinstance(a, (int, float))]
-    worst, key = max(rel)
-    return f"  figures: {len(rel)} peaks and the impulse, largest relative difference to {rev} {worst:.1e} ({key})"
+    rel = sorted(((abs(a - b) / max(abs(b), 1e-300), k, a, b) for k, a, b in pairs
+                  if isinstance(a, (int, float))), reverse=True)
+    worst = "; ".join(f"{k} {a:.6g} against {b:.6g} ({d:.1e})" for d, k, a, b in rel[:shown])
+    return (f"  figures: {len(rel)} peaks and the impulse; the largest relative differences to {rev}: "
+            f"{worst}")
 
 
 def main():

@@ -47,6 +47,10 @@ class RigidWall:
     def stable_dt(self):
         return math.inf
 
+    def step_counts(self):
+        """Nothing to step."""
+        return {}
+
     def advance(self, dt, node_force):
         """A rigid target does not move."""
 

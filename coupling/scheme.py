@@ -1,6 +1,7 @@
 """The partitioned scheme: the bird and the target advanced together, one contact exchange a step.
 
-One step of size dt (the bird's stable step, or the case's fixed step, cut at the end time):
+One step of size dt (the bird's stable step, or a whole number of the target's where that costs
+less, ``step_plan``; or the case's fixed step; cut at the end time):
 
 1. drift: the bird's particles move to t + dt (``SPHSolver.drift``, the first half of its
    kick-drift-kick leapfrog);
@@ -31,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import ContactConfig
+from . import step_plan
 from .contact import ContactResult, ContactSurface
 from .target import Target
 
@@ -76,6 +78,7 @@ class PartitionedScheme:
                  dt_fixed: float = 0.0):
         self.solver, self.target, self.cfg = solver, target, contact
         self.d0, self.dt_ref, self.dt_fixed = d0, dt_ref, dt_fixed
+        self._target_ns = step_plan.target_cost(target.step_counts())
 
     def start(self) -> CouplingState:
         """The state before the first step; a bird that starts inside the contact zone is an error."""
@@ -113,7 +116,10 @@ class PartitionedScheme:
         self._account(s, dt)
 
     def _step_size(self, t_end):
-        dt = self.dt_fixed or min(self.solver.stable_dt(), self.dt_ref)
+        dt = self.dt_fixed
+        if not dt:
+            dt = step_plan.bird_step(min(self.solver.stable_dt(), self.dt_ref), self.target.stable_dt(),
+                                     step_plan.bird_cost(self.solver.pairs), self._target_ns)
         return min(dt, t_end - self.solver.state.t)
 
     def _substeps(self, dt):

@@ -45,6 +45,10 @@ class Target(Protocol):
     def stable_dt(self) -> float:
         """The target's own stable step [s] (inf: it does not constrain the step)."""
 
+    def step_counts(self) -> dict:
+        """What one of its steps works through, for the step plan's cost estimate
+        (``step_plan.target_cost``); {} for a target that does not step."""
+
     def predict(self, dt: float) -> None:
         """First half of a step in lockstep with the bird: positions at t + dt."""
 
