@@ -127,3 +127,32 @@ def test_mooney_bad_input(kw, match):
 def test_mooney_missing_bulk_modulus():
     with pytest.raises(ValueError, match=r"MooneyRivlin\.K is missing: expected .* in Pa"):
         mr.MooneyRivlin(C10=0.69e6, C01=0.17e6, rho=1060.0)
+
+
+def test_mooney_rivlin_column_stage_equals_point_update_inside_and_outside_the_cube_root_range():
+    """The column pass's stage (J^(-2/3) by Newton steps, side by side) equals the point update
+    (pow) to round-off: inside the Newton range, outside it (compressed to J = 0.3, stretched to
+    J = 2.6: done again with pow) and for an inverted point (NaN)."""
+    from structure.discretisation import column_materials as cm
+    from structure.materials.mooney_rivlin import CUBE_ROOT_RANGE, inverse_cube_root_squared
+    J = np.linspace(*CUBE_ROOT_RANGE, 2001)
+    assert np.abs(np.array([inverse_cube_root_squared(j) for j in J]) / J ** (-2 / 3) - 1).max() < 2e-15
+    model = mr.MooneyRivlin.gasket_zhou2019()
+    rng = np.random.default_rng(5)
+    scales = [1.0, 0.95, 1.1, 0.3 ** (1 / 3), 2.6 ** (1 / 3), -1.0]
+    F = np.array([s * (np.eye(3) + 0.05 * rng.normal(size=(3, 3))) for s in scales])
+    S = np.zeros(cm.ROWS * cm.NQ)
+    for q, f in enumerate(F):
+        for i in range(9):
+            S[(cm.F_NEW + i) * cm.NQ + q] = f.ravel()[i]
+    hist = np.zeros((len(F), 1))
+    cm.mooney_rivlin_points(model.params(), S, hist, 0, len(F))
+    for q, f in enumerate(F):
+        sig, h = np.zeros(6), np.zeros(1)
+        mr.update(model.params(), f, f, 0.0, sig, h)
+        got = np.array([S[(cm.SIGMA + i) * cm.NQ + q] for i in range(6)])
+        if np.linalg.det(f) <= 0:
+            assert np.isnan(got).all() and np.isnan(hist[q, 0])
+            continue
+        np.testing.assert_allclose(got, sig, rtol=1e-12, atol=1e-12 * np.abs(sig).max())
+        assert hist[q, 0] == pytest.approx(h[0], rel=1e-12)

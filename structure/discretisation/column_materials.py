@@ -1,4 +1,4 @@
-"""The scratch of the column pass and the material stages over it (Johnson-Cook, Prony).
+"""The column pass's scratch and the material stages over it (Johnson-Cook, Prony, Mooney-Rivlin).
 
 ``column_pass`` computes an element's points side by side over one scratch array: one row per
 quantity, one column per point (NQ = 28 columns: Hex2's 27 points and a padding point that stays
@@ -8,6 +8,8 @@ an element's points, arranged as its physics allows:
 * **Johnson-Cook**: the elastic predictor (``johnson_cook.trial``) side by side, the radial
   return (``johnson_cook.radial_return``) one point at a time, cheap where the trial stress stays
   below the yield stress.
+* **Mooney-Rivlin**: the stress of F_new side by side, with J^(-2/3) by Newton steps instead of
+  pow (``mooney_rivlin.inverse_cube_root_squared``); a point outside their range again alone.
 * **Prony**: the rotation of the stress and of the branches' frame and the deviatoric rate in
   that frame (``prony.predictor``) side by side; the branch recursion (``prony.branches``) one
   point at a time, over the point's history row in place (each Voigt component of all branches
@@ -18,10 +20,12 @@ Units: SI.
 """
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
-from ..materials import johnson_cook, prony
-from .element_loop import JOHNSON_COOK
+from ..materials import johnson_cook, mooney_rivlin, prony
+from ..materials.material_point import det9
+from .element_loop import JOHNSON_COOK, PRONY
 
 NQ = 28                   # scratch columns: an element's points, padded (at most 28)
 # scratch rows: new F, old F, old P / new P, sigma, trial von Mises stress (J-C) or the c:c
@@ -54,12 +58,15 @@ def put(S, row, q, values):
 
 @njit(cache=True, error_model="numpy")
 def material_points(mid, params, work, dt, S, hist, k0, nq):
-    """The material stage of model ``mid`` (``element_loop``'s ids: Johnson-Cook or Prony) at an
-    element's points k0 .. k0 + nq - 1; ``work`` = ``element_loop.step_work`` of the step."""
+    """The material stage of model ``mid`` (``element_loop``'s ids: Johnson-Cook, Prony or
+    Mooney-Rivlin) at an element's points k0 .. k0 + nq - 1; ``work`` = ``element_loop.step_work``
+    of the step."""
     if mid == JOHNSON_COOK:
         johnson_cook_points(params, dt, S, hist, k0, nq)
-    else:
+    elif mid == PRONY:
         prony_points(params, work, S, hist, k0, nq)
+    else:
+        mooney_rivlin_points(params, S, hist, k0, nq)
 
 
 @njit(cache=True, error_model="numpy")
@@ -109,3 +116,28 @@ def prony_points(params, fac, S, hist, k0, nq):
         dr = column9(S, FRAME, q)
         r = (1.0 + dr[0], dr[1], dr[2], dr[3], 1.0 + dr[4], dr[5], dr[6], dr[7], 1.0 + dr[8])
         put(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), r, column6(S, CF, q)))
+
+
+@njit(cache=True, error_model="numpy")
+def mooney_rivlin_points(params, S, hist, k0, nq):
+    """Mooney-Rivlin at all of an element's points: the stress side by side with J^(-2/3) from
+    ``mooney_rivlin.inverse_cube_root_squared``; a point with J outside its range
+    (``CUBE_ROOT_RANGE``) is done again one at a time with pow (NaN stress where J <= 0)."""
+    for q in range(NQ):
+        f = column9(S, F_NEW, q)
+        J = det9(f)
+        a, w = mooney_rivlin.stress(params, f, J, mooney_rivlin.inverse_cube_root_squared(J))
+        put(S, SIGMA, q, a)
+        S[QTR * NQ + q] = w
+        S[JM * NQ + q] = J
+    lo, hi = mooney_rivlin.CUBE_ROOT_RANGE
+    for q in range(nq):
+        J = S[JM * NQ + q]
+        if not lo <= J <= hi:
+            nan = np.nan
+            a, w = (nan, nan, nan, nan, nan, nan), nan
+            if J > 0.0:
+                a, w = mooney_rivlin.stress(params, column9(S, F_NEW, q), J, J ** (-2.0 / 3.0))
+            put(S, SIGMA, q, a)
+            S[QTR * NQ + q] = w
+        hist[k0 + q, 0] = S[QTR * NQ + q]

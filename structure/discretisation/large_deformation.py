@@ -179,7 +179,8 @@ class LargeDeformation:
         self.columns = False
         if self.material_id >= 0:
             b = structure.disc.region_basis(self.elements, vector=False)
-            self.columns = (self.material_id in (element_loop.JOHNSON_COOK, element_loop.PRONY)
+            self.columns = (self.material_id in (element_loop.JOHNSON_COOK, element_loop.PRONY,
+                                                 element_loop.MOONEY_RIVLIN)
                             and b.X.shape[1] <= column_pass.NQ)
             if self.columns:
                 self.Gm, self.Ms, self.wq = column_pass.column_gradients(b)

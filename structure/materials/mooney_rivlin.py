@@ -29,7 +29,7 @@ from numba import njit, prange
 
 from meshes.validation import fail, number
 
-from .material_point import WaveSpeed, point_kernels
+from .material_point import WaveSpeed, det9, point_kernels, rows9
 
 N_HISTORY = 1
 _OWNER = "MooneyRivlin"
@@ -85,27 +85,35 @@ class MooneyRivlin(WaveSpeed):
         return np.array([self.C10, self.C01, self.K], dtype=np.float64)
 
 
-@njit(cache=True)
-def update(params, F_new, F_old, dt, sigma, hist):
-    """Cauchy stress of F_new into sigma, stored energy into hist[0]; see the module docstring."""
+@njit(cache=True, inline="always")
+def inverse_cube_root_squared(J):
+    """J^(-2/3) without a libm call, so that it vectorises: y = J^(-1/3) from the Taylor seed
+    1 - d/3 + 2 d^2/9 (d = J - 1) and five division-free Newton steps on y^-3 = J,
+    y <- y (4 - J y^3) / 3, whose relative error e goes to 2 e^2: the seed's error is under 3 %
+    for J in [0.5, 2] (``CUBE_ROOT_RANGE``), so the result is exact to round-off there."""
+    d = J - 1.0
+    y = 1.0 - d / 3.0 + 2.0 * d * d / 9.0
+    for _ in range(5):
+        y = y * (4.0 - J * y * y * y) / 3.0
+    return y * y
+
+
+CUBE_ROOT_RANGE = (0.5, 2.0)
+
+
+@njit(cache=True, inline="always")
+def stress(params, f, J, s):
+    """(Cauchy stress, a Voigt 6-tuple; stored energy W) at F (row-major 9-tuple) with J = det F
+    and s = J^(-2/3); see the module docstring. Straight-line code (the column pass runs it over
+    an element's points side by side)."""
     C10 = params[0]; C01 = params[1]; K = params[2]
-    f = F_new
-    J = (f[0, 0] * (f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1])
-         - f[0, 1] * (f[1, 0] * f[2, 2] - f[1, 2] * f[2, 0])
-         + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]))
-    if not J > 0.0:
-        for i in range(6):
-            sigma[i] = np.nan
-        hist[0] = np.nan
-        return
-    s = J ** (-2.0 / 3.0)
     # Bb = J^-2/3 F F^T in Voigt order (b0..b5)
-    b0 = s * (f[0, 0] * f[0, 0] + f[0, 1] * f[0, 1] + f[0, 2] * f[0, 2])
-    b1 = s * (f[1, 0] * f[1, 0] + f[1, 1] * f[1, 1] + f[1, 2] * f[1, 2])
-    b2 = s * (f[2, 0] * f[2, 0] + f[2, 1] * f[2, 1] + f[2, 2] * f[2, 2])
-    b3 = s * (f[1, 0] * f[2, 0] + f[1, 1] * f[2, 1] + f[1, 2] * f[2, 2])
-    b4 = s * (f[0, 0] * f[2, 0] + f[0, 1] * f[2, 1] + f[0, 2] * f[2, 2])
-    b5 = s * (f[0, 0] * f[1, 0] + f[0, 1] * f[1, 1] + f[0, 2] * f[1, 2])
+    b0 = s * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    b1 = s * (f[3] * f[3] + f[4] * f[4] + f[5] * f[5])
+    b2 = s * (f[6] * f[6] + f[7] * f[7] + f[8] * f[8])
+    b3 = s * (f[3] * f[6] + f[4] * f[7] + f[5] * f[8])
+    b4 = s * (f[0] * f[6] + f[1] * f[7] + f[2] * f[8])
+    b5 = s * (f[0] * f[3] + f[1] * f[4] + f[2] * f[5])
     # Bb^2 (symmetric)
     bb0 = b0 * b0 + b5 * b5 + b4 * b4
     bb1 = b5 * b5 + b1 * b1 + b3 * b3
@@ -120,13 +128,25 @@ def update(params, F_new, F_old, dt, sigma, hist):
     m = (t0 + t1 + t2) / 3.0
     g = 2.0 / J
     p = K * (J - 1.0)
-    sigma[0] = g * (t0 - m) + p
-    sigma[1] = g * (t1 - m) + p
-    sigma[2] = g * (t2 - m) + p
-    sigma[3] = g * (c1 * b3 - C01 * bb3)
-    sigma[4] = g * (c1 * b4 - C01 * bb4)
-    sigma[5] = g * (c1 * b5 - C01 * bb5)
-    hist[0] = C10 * (I1 - 3.0) + C01 * (I2 - 3.0) + 0.5 * K * (J - 1.0) ** 2
+    return ((g * (t0 - m) + p, g * (t1 - m) + p, g * (t2 - m) + p, g * (c1 * b3 - C01 * bb3),
+             g * (c1 * b4 - C01 * bb4), g * (c1 * b5 - C01 * bb5)),
+            C10 * (I1 - 3.0) + C01 * (I2 - 3.0) + 0.5 * K * (J - 1.0) ** 2)
+
+
+@njit(cache=True)
+def update(params, F_new, F_old, dt, sigma, hist):
+    """Cauchy stress of F_new into sigma, stored energy into hist[0]; see the module docstring."""
+    f = rows9(F_new)
+    J = det9(f)
+    if not J > 0.0:
+        for i in range(6):
+            sigma[i] = np.nan
+        hist[0] = np.nan
+        return
+    a, w = stress(params, f, J, J ** (-2.0 / 3.0))
+    for i in range(6):
+        sigma[i] = a[i]
+    hist[0] = w
 
 
 @njit(parallel=True, cache=True)
