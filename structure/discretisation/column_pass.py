@@ -1,4 +1,4 @@
-"""The Johnson-Cook and Prony element pass of ``LargeDeformation``, an element's points side by side.
+"""The J-C, Prony and Mooney-Rivlin element pass of ``LargeDeformation``, points side by side.
 
 The same total-Lagrangian pass as ``element_loop`` (its docstring has the equations: F = I + H M,
 the material update, P = sigma cof(F), the trapezoidal work, f_a = sum_q w P M^T G_a), arranged
@@ -15,18 +15,16 @@ so that the compiler vectorises it:
   the compiler turns into AVX2 code (``error_model="numpy"``: no Python zero-division checks;
   one scratch array with rows a fixed length apart, so it sees the rows do not overlap);
 * **the material** (``column_materials``): the parts of its update without a history side by
-  side too (Johnson-Cook's elastic predictor; Prony's rotations), the rest one point at a time
-  (Johnson-Cook's radial return, cheap below the yield stress; Prony's branch recursion, over
-  the history in place).
+  side too (Johnson-Cook's elastic predictor; Prony's rotations; Mooney-Rivlin's stress), the
+  rest one point at a time (Johnson-Cook's radial return, cheap below the yield stress; Prony's
+  branch recursion, over the history in place).
 
 The blocks are dealt to the chunks of a prange in turn (block b to chunk b mod nchunk), so a
 yielding region, where the return costs most, is shared by the threads. The element forces are
-then added by ``element_loop.scatter``. Only Johnson-Cook and Prony run here: the other models'
-point updates are scalar code, and copying their state through the scratch measured slower than
-``element_loop``'s point-by-point pass (plastic kinematic 0.95x, Mooney-Rivlin 0.89-0.92x; Prony
-with its 103-number history copied through the scratch 0.87x, before its branches were kept in a
-frame of their own). ``elastic_forces`` is the same blocks and stages without a
-state, with Hooke's law: the matrix-free K x of ``matrix_free``. Units: SI.
+then added by ``element_loop.scatter``. The plastic-kinematic model stays in ``element_loop``'s
+point-by-point pass (called through the scratch it measured 0.95x). ``elastic_forces`` is the
+same blocks and stages without a state, with Hooke's law: the matrix-free K x of
+``matrix_free``. Units: SI.
 """
 from __future__ import annotations
 

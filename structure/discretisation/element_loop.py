@@ -23,8 +23,8 @@ products, vectorised) differ from those with stored gradients by round-off only.
 (``alive`` 0) are skipped by both passes: their points' state stays as the kill left it.
 
 The material update runs inline, chosen by an integer id (``MATERIALS``: the models' own
-``update`` functions; Prony's with its per-step factors computed once per call). Johnson-Cook
-and Prony run ``column_pass`` instead, this pass with an element's points side by side, whose
+``update`` functions; Prony's with its per-step factors computed once per call). Johnson-Cook,
+Prony and Mooney-Rivlin run ``column_pass`` instead, this pass with an element's points side by side, whose
 history-free stages vectorise (here only on elements of more than its 28 points). A model not in the
 table runs the unfused path of ``large_deformation`` (its ``update_batch``).
 

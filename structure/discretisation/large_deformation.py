@@ -15,7 +15,8 @@ at deflections of many thicknesses follows from F. The library's models (Johnson
 plastic-kinematic, Prony, Mooney-Rivlin) run all of it in one pass per element
 (``element_loop``: reference-element gradients times each point's inverse Jacobian, the
 material's point update inline, per-element force blocks summed per node in element order;
-Johnson-Cook in ``column_pass``, the same pass with an element's points side by side).
+Johnson-Cook, Prony and Mooney-Rivlin in ``column_pass``, the same pass with an element's points
+side by side).
 Any other model with ``update_batch`` runs the unfused path below: F of every point, the batch
 update, P and the element forces from the stored gradients dN/dX, then a serial scatter.
 
