@@ -144,8 +144,8 @@ class StructureTarget:
         s = self.structure
         counts = {"dof": 3 * s.n_nodes, "block": s.K_blocks.nnz / 9}
         if s.matrix_free is not None:
-            conn, _, _, _, w, _ = s.matrix_free.elements
-            counts["matrix_free_point"] = int(np.count_nonzero(w))
+            weights = s.matrix_free.elements[4]                 # (elements, 28), padding 0
+            counts["matrix_free_point"] = int(np.count_nonzero(weights))
         for c in s.contributors:
             if hasattr(c, "material") and hasattr(c, "n_qp"):
                 key = type(c.material).__name__
