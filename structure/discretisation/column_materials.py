@@ -20,7 +20,6 @@ Units: SI.
 """
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from ..materials import johnson_cook, mooney_rivlin, prony
@@ -101,7 +100,7 @@ def prony_points(params, fac, S, hist, k0, nq):
                                               column9(S, FRAME, q))
         put(S, SIGMA, q, s)
         put(S, CF, q, cf)
-        put(S, FRAME, q, (r[0] - 1.0, r[1], r[2], r[3], r[4] - 1.0, r[5], r[6], r[7], r[8] - 1.0))
+        put(S, FRAME, q, prony.frame_offset(r))
         S[QTR * NQ + q] = diss0
         S[JM * NQ + q] = jm
     n = int(params[3])
@@ -113,9 +112,8 @@ def prony_points(params, fac, S, hist, k0, nq):
             h[1 + m] = S[(FRAME + m) * NQ + q]
         put(S, CF, q, d)
     for q in range(NQ):
-        dr = column9(S, FRAME, q)
-        r = (1.0 + dr[0], dr[1], dr[2], dr[3], 1.0 + dr[4], dr[5], dr[6], dr[7], 1.0 + dr[8])
-        put(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), r, column6(S, CF, q)))
+        put(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), prony.frame(column9(S, FRAME, q)),
+                                       column6(S, CF, q)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -134,10 +132,7 @@ def mooney_rivlin_points(params, S, hist, k0, nq):
     for q in range(nq):
         J = S[JM * NQ + q]
         if not lo <= J <= hi:
-            nan = np.nan
-            a, w = (nan, nan, nan, nan, nan, nan), nan
-            if J > 0.0:
-                a, w = mooney_rivlin.stress(params, column9(S, F_NEW, q), J, J ** (-2.0 / 3.0))
+            a, w = mooney_rivlin.point_stress(params, column9(S, F_NEW, q))
             put(S, SIGMA, q, a)
             S[QTR * NQ + q] = w
         hist[k0 + q, 0] = S[QTR * NQ + q]

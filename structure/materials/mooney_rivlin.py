@@ -133,17 +133,21 @@ def stress(params, f, J, s):
             C10 * (I1 - 3.0) + C01 * (I2 - 3.0) + 0.5 * K * (J - 1.0) ** 2)
 
 
+@njit(cache=True, inline="always")
+def point_stress(params, f):
+    """``stress`` at F (row-major 9-tuple) with J^(-2/3) from pow; NaN stress and energy at an
+    inverted point (J <= 0)."""
+    J = det9(f)
+    if not J > 0.0:
+        nan = np.nan
+        return (nan, nan, nan, nan, nan, nan), nan
+    return stress(params, f, J, J ** (-2.0 / 3.0))
+
+
 @njit(cache=True)
 def update(params, F_new, F_old, dt, sigma, hist):
     """Cauchy stress of F_new into sigma, stored energy into hist[0]; see the module docstring."""
-    f = rows9(F_new)
-    J = det9(f)
-    if not J > 0.0:
-        for i in range(6):
-            sigma[i] = np.nan
-        hist[0] = np.nan
-        return
-    a, w = stress(params, f, J, J ** (-2.0 / 3.0))
+    a, w = point_stress(params, rows9(F_new))
     for i in range(6):
         sigma[i] = a[i]
     hist[0] = w

@@ -176,12 +176,24 @@ def turned_frame(q, dr):
     """R_new = Q R_old (row-major 9-tuples) of the branches' frame, from dr = R_old - I (the
     history stores R - I: a zero history is the identity frame, and small turns keep their
     digits)."""
-    r = (1.0 + dr[0], dr[1], dr[2], dr[3], 1.0 + dr[4], dr[5], dr[6], dr[7], 1.0 + dr[8])
+    r = frame(dr)
     return (q[0] * r[0] + q[1] * r[3] + q[2] * r[6], q[0] * r[1] + q[1] * r[4] + q[2] * r[7],
             q[0] * r[2] + q[1] * r[5] + q[2] * r[8], q[3] * r[0] + q[4] * r[3] + q[5] * r[6],
             q[3] * r[1] + q[4] * r[4] + q[5] * r[7], q[3] * r[2] + q[4] * r[5] + q[5] * r[8],
             q[6] * r[0] + q[7] * r[3] + q[8] * r[6], q[6] * r[1] + q[7] * r[4] + q[8] * r[7],
             q[6] * r[2] + q[7] * r[5] + q[8] * r[8])
+
+
+@njit(cache=True, inline="always")
+def frame(dr):
+    """R (row-major 9-tuple) from the stored R - I."""
+    return (1.0 + dr[0], dr[1], dr[2], dr[3], 1.0 + dr[4], dr[5], dr[6], dr[7], 1.0 + dr[8])
+
+
+@njit(cache=True, inline="always")
+def frame_offset(r):
+    """R - I, as the history stores it, from R (row-major 9-tuples)."""
+    return (r[0] - 1.0, r[1], r[2], r[3], r[4] - 1.0, r[5], r[6], r[7], r[8] - 1.0)
 
 
 @njit(cache=True, inline="always")
@@ -268,7 +280,9 @@ def update_prepared(params, fac, F_new, F_old, sigma, hist):
                                     (sigma[0], sigma[1], sigma[2], sigma[3], sigma[4], sigma[5]),
                                     (hist[1], hist[2], hist[3], hist[4], hist[5], hist[6], hist[7],
                                      hist[8], hist[9]))
-    store_frame(hist, r)
+    dr = frame_offset(r)
+    for m in range(9):
+        hist[1 + m] = dr[m]
     diss, d = branches(hist, int(params[3]), fac, cf)
     t = relaxed(s, r, d)
     for i in range(6):
@@ -276,17 +290,10 @@ def update_prepared(params, fac, F_new, F_old, sigma, hist):
     hist[0] += jm * max(diss0 + diss, 0.0)
 
 
-@njit(cache=True, inline="always")
-def store_frame(hist, r):
-    """hist[1:10] = R - I."""
-    for m in range(9):
-        hist[1 + m] = r[m] - (1.0 if m % 4 == 0 else 0.0)
-
-
 def branch_stresses(hist) -> np.ndarray:
     """The branch stresses h_i = R hf_i R^T (Voigt, Pa) of one point's history row, (N, 6)."""
     hist = np.asarray(hist, dtype=np.float64)
-    R = np.eye(3) + hist[1:10].reshape(3, 3)
+    R = np.reshape(frame(hist[1:10]), (3, 3))
     hf = hist[10:].reshape(6, -1).T                           # (N, 6)
     idx = ((0, 5, 4), (5, 1, 3), (4, 3, 2))
     t = R @ hf[:, idx] @ R.T                                  # (N, 3, 3)
