@@ -4,10 +4,13 @@ Times scipy's CSR kernel (serial; what ``K @ x`` runs), scipy's BSR kernel, and 
 ``structure.stepping.kernels.block_matvec`` (numba, parallel over K's 3 x 3 node blocks) on one
 and two threads, on the K of a built-in case's target (default the [Zhou2019] laminate: 66 945
 DOFs, 5.9 M non-zeros), and what the step multiplies now: the linear-elastic Hex2 regions
-matrix-free (``structure.discretisation.matrix_free``) plus the rest of K in blocks. Each checks against ``K @ x`` first; rounds alternate the kernels and
+matrix-free (``structure.discretisation.matrix_free``) plus the rest of K in blocks, and with
+``--thin-layers`` the same with those regions on the thin-layer rule (3 x 3 x 2 points, checked
+against that model's own K). Each checks against ``K @ x`` first; rounds alternate the kernels and
 the medians and ranges are printed side by side, with the peak resident memory.
 
     python benchmarks/bench_block_matvec.py [--case zhou2019_laminate_gelatine_128ms] [--rounds 5] [--calls 40]
+        [--thin-layers glass_front,glass_back]
 """
 from __future__ import annotations
 
@@ -29,8 +32,9 @@ def main():
     ap.add_argument("--case", default="zhou2019_laminate_gelatine_128ms")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--calls", type=int, default=40)
+    ap.add_argument("--thin-layers", default="", help="regions on the thin-layer rule, comma-separated")
     a = ap.parse_args()
-    s = build_target(load_case(a.case, [])[0]).structure
+    s = build_target(load_case(a.case, ["target.thin_layers=[]"])[0]).structure
     K = s.K
     B = K.tobsr(blocksize=(3, 3))
     B.sort_indices()
@@ -63,6 +67,18 @@ def main():
     for name, f, _ in kernels:
         f()
         assert np.abs(y - ref).max() <= 1e-12 * np.abs(ref).max(), name
+    if a.thin_layers:
+        layers = [r for r in a.thin_layers.split(",") if r]
+        st = build_target(load_case(a.case, [f"target.thin_layers={layers}"])[0]).structure
+        ref_thin = st.K @ x
+
+        def thin_product():
+            block_matvec(st.K_blocks.indptr, st.K_blocks.indices, st.K_blocks.data, x, zero, 0.0, y)
+            st.matrix_free.add_product(x, y)
+        thin_product()
+        assert np.abs(y - ref_thin).max() <= 1e-12 * np.abs(ref_thin).max(), "thin-layer rule"
+        kernels += [("thin-layer", thin_product, 1), ("thin-layer", thin_product, two)]
+        print(f"  thin-layer rule on {layers}: the same product with 18 points in those regions")
     times = {k: [] for k in range(len(kernels))}
     for _ in range(a.rounds):
         for k, (name, f, threads) in enumerate(kernels):

@@ -44,6 +44,10 @@ def build_target(cfg: CaseConfig) -> Target:
         except ValueError as exc:
             raise ValueError(f"target.materials.{r}: {exc}") from None
     mats = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)}, skip=given) | given
+    for r in t.thin_layers:
+        if r not in mesh.regions:
+            raise ValueError(f"target.thin_layers: region {r!r} is not in mesh '{t.mesh}', expected one of "
+                             f"{sorted(mesh.regions)}")
     fixed = [Fixed(f) if isinstance(f, str) else Fixed(f["group"], f.get("components", "xyz")) for f in t.fixed]
     held, clamp = clamp_supports(t.clamp, mesh)
     fixed += held
@@ -58,7 +62,8 @@ def build_target(cfg: CaseConfig) -> Target:
     springs = [Spring(g, t.bolts["k_normal"], t.bolts["k_shear"]) for g in bolts]
     s, nonlinear = structure.build(mesh, mats, fixed=fixed, springs=springs,
                                    ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
-                                   damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta))
+                                   damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta),
+                                   thin_layers=t.thin_layers)
     if clamp is not None:
         s.add_contributor(clamp(s))
     if t.mass_scaling > 0:

@@ -144,8 +144,8 @@ class StructureTarget:
         s = self.structure
         counts = {"dof": 3 * s.n_nodes, "block": s.K_blocks.nnz / 9}
         if s.matrix_free is not None:
-            weights = s.matrix_free.elements[4]                 # (elements, 28), padding 0
-            counts["matrix_free_point"] = int(np.count_nonzero(weights))
+            counts["matrix_free_point"] = sum(int(np.count_nonzero(data[4]))    # weights, padding 0
+                                              for data, *_ in s.matrix_free.groups)
         for c in s.contributors:
             if hasattr(c, "material") and hasattr(c, "n_qp"):
                 key = type(c.material).__name__

@@ -44,11 +44,14 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
     springs: boundary conditions (``boundary.conditions``); no boundary condition at all is a
     free-free structure. element: 'hex1' or 'hex2' (default: the mesh's suggestion).
     matrix_free: step the linear-elastic regions of a Hex2 model without their assembled K
-    (default: on for Hex2; the same forces to round-off)."""
+    (default: on for Hex2; the same forces to round-off). thin_layers: regions of a Hex2 model
+    meshed with one element through their thickness whose every operator (K, the nonlinear
+    internal force, the stable step) takes the 3 x 3 x 2 rule of
+    ``discretisation.thin_layer_rule`` instead of 3 x 3 x 3."""
 
     def __init__(self, mesh, materials: dict, fixed=(), ties=(), springs=(),
                  damping: Rayleigh | None = None, element: str | None = None,
-                 safety: float = 0.9, matrix_free: bool | None = None):
+                 safety: float = 0.9, matrix_free: bool | None = None, thin_layers=()):
         self.mesh = mesh
         self.element = element or mesh.info.get("element", "hex1")
         if not 0 < safety <= 1:
@@ -62,7 +65,13 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
             raise ValueError(f"materials: no material for region(s) {missing}, expected one "
                              f"for each of {list(mesh.regions)}")
         self.materials = {r: get_material(m) for r, m in materials.items()}
-        self.disc = Discretization(mesh, self.element)
+        self.thin_layers = list(thin_layers)
+        for r in self.thin_layers:
+            if r not in materials:
+                raise ValueError(f"structure.thin_layers: region '{r}' is not a region of the mesh, "
+                                 f"expected one of {sorted(materials)}")
+        thin = [np.asarray(mesh.region(r)) for r in self.thin_layers]
+        self.disc = Discretization(mesh, self.element, np.concatenate(thin) if thin else ())
         self.n_nodes = self.disc.n_nodes
         self.X = self.disc.X
         K = self._assemble_regions()

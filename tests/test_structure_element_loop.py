@@ -1,6 +1,7 @@
 """The fused element loops (``element_loop``; Johnson-Cook's ``column_pass``) against the unfused
 path (stored gradients dN/dX, the material's ``update_batch``, serial scatter): the two must agree to
-round-off for every material, on distorted Hex1 and Hex2 elements, through yielding, failure
+round-off for every material, on distorted Hex1 and Hex2 elements (Hex2 also with the thin-layer
+rule's 18 points), through yielding, failure
 and the killing of elements, in forces, stress, history and internal work."""
 import numpy as np
 import pytest
@@ -54,7 +55,7 @@ def test_reference_gradients_times_inverse_jacobian_are_the_gradients():
     assert not Gm.reshape(-1, 3, NQ)[:, :, nq:].any() and not w[:, nq:].any()
 
 
-@pytest.mark.parametrize("element", ["hex1", "hex2"])
+@pytest.mark.parametrize("element", ["hex1", "hex2", "hex2_thin_layer"])
 @pytest.mark.parametrize("name", sorted(MATERIALS))
 def test_fused_loop_equals_unfused_path(name, element):
     """40 steps of a growing bending-and-stretching field with a rotation (plastic models yield,
@@ -63,8 +64,10 @@ def test_fused_loop_equals_unfused_path(name, element):
     path still updates the dead ones with zero increments, the fused loop skips them)."""
     mat, amp = MATERIALS[name]
     mesh = distorted_box()
-    s = Structure(mesh, {"solid": mat}, element=element)
+    thin = ["solid"] if element.endswith("thin_layer") else []
+    s = Structure(mesh, {"solid": mat}, element=element[:4], thin_layers=thin)
     fused = LargeDeformation(s, "solid", mat)
+    assert fused.n_qp == (18 if thin else 27 if element == "hex2" else 8)
     plain = LargeDeformation(s, "solid", mat, fused=False)
     assert fused.material_id >= 0 and plain.material_id == -1
     X = s.X

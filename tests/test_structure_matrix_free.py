@@ -42,6 +42,23 @@ def test_matrix_free_product_equals_the_assembled_stiffness():
         assert np.abs(f - ref).max() <= 1e-12 * np.abs(ref).max()
 
 
+def test_matrix_free_product_with_a_thin_layer_region():
+    """The lower layer on the thin-layer rule, the upper on the full rule: the matrix-free
+    product takes the two groups and equals the assembled K x (built with the same rules) to
+    1e-12; K differs from the all-full-rule model's (the rule is in use)."""
+    mesh = two_region_box()
+    mats = {"lower": GLASS, "upper": STEEL}
+    s = Structure(mesh, mats, element="hex2", thin_layers=["lower"])
+    assert len(s.matrix_free.groups) == 2
+    x = np.random.default_rng(1).normal(size=3 * s.n_nodes)
+    f = np.zeros_like(x)
+    s.matrix_free.add_product(x, f)
+    ref = s.K @ x
+    assert np.abs(f - ref).max() <= 1e-12 * np.abs(ref).max()
+    full = Structure(mesh, mats, element="hex2")
+    assert np.abs(full.K @ x - ref).max() > 1e-6 * np.abs(ref).max()
+
+
 def test_matrix_free_steps_equal_the_assembled_ones():
     """200 explicit steps of the clamped two-region box under a face load with Rayleigh damping
     (beta acts on K (u + beta v)): displacements and energies of the matrix-free and the

@@ -52,7 +52,8 @@ def centre_deflection(s):
     return -s.u[s.nearest_node([0.0, 0.0, 0.0]), 2]
 
 
-def test_membrane_stiffening_clamped_circular_plate():
+@pytest.mark.parametrize("thin", [[], ["plate"]], ids=["full_rule", "thin_layer_rule"])
+def test_membrane_stiffening_clamped_circular_plate(thin):
     """Clamped circular plate, uniform pressure q, nu = 0.3 (the reference's nu).
 
     Linear: w0 = q a^4 / (64 D) (1 + 16 D / (kappa G h a^2)) -- Kirchhoff plus the
@@ -61,12 +62,14 @@ def test_membrane_stiffening_clamped_circular_plate():
     linear value): the von Karman solution (``von_karman_centre_deflection``, 3 %) and
     Timoshenko & Woinowsky-Krieger 1959, sec. 97, approximate (one-term energy) relation for
     nu = 0.3, w0/h + 0.488 (w0/h)^3 = q a^4 / (64 D h) (6 %: it is 5 % softer than von Karman
-    at this load). Static states by dynamic relaxation (kinetic damping) of the explicit model."""
+    at this load). Static states by dynamic relaxation (kinetic damping) of the explicit model.
+    Both with the full 3 x 3 x 3 rule and the thin-layer rule (3 x 3 x 2: neither locks nor
+    hourglasses here)."""
     mesh = quarter_disc(A_R, H, n=4)
     mat = ElasticMaterial(73.1e9, 0.3, 2780.0, "al_nu03")
     E, nu = mat.E, mat.nu
     D = E * H ** 3 / (12 * (1 - nu ** 2))
-    lin = Structure(mesh, {"plate": mat}, fixed=FIXED, element="hex2")
+    lin = Structure(mesh, {"plate": mat}, fixed=FIXED, element="hex2", thin_layers=thin)
     area = -face_load(lin, "impact_face", 1.0)[:, 2].sum() * 4
     a = math.sqrt(area / math.pi)                       # area-equivalent radius
     shear = 1 + 16 * D / (5 / 6 * E / (2 * (1 + nu)) * H * a ** 2)
@@ -79,16 +82,18 @@ def test_membrane_stiffening_clamped_circular_plate():
     u[free] = spl.spsolve(lin.K[free][:, free].tocsc(), f[free])
     lin.set_state(u=u.reshape(-1, 3))
     err_lin = centre_deflection(lin) / w_linear(q_big) - 1
-    assert abs(err_lin) < 0.03, err_lin                 # measured -1.5 % (n = 4)
+    assert abs(err_lin) < 0.03, err_lin                 # measured -1.5 % (n = 4; thin-layer rule -1.4 %)
     # (b) large-deformation model at a small load: linear theory
-    s, _ = build(mesh, {"plate": mat}, nonlinear=["plate"], fixed=FIXED, element="hex2")
+    s, _ = build(mesh, {"plate": mat}, nonlinear=["plate"], fixed=FIXED, element="hex2",
+                 thin_layers=thin)
     q_small = 1e4
     r = relax(s, f_ext=face_load(s, "impact_face", q_small), tol=1e-7)
     assert r.converged
     err_small = centre_deflection(s) / w_linear(q_small) - 1
-    assert abs(err_small) < 0.03, err_small             # measured -1.5 %
+    assert abs(err_small) < 0.03, err_small             # measured -1.5 % (thin-layer -1.4 %)
     # (c) large deflection: stiffer than linear theory, close to Timoshenko
-    s, _ = build(mesh, {"plate": mat}, nonlinear=["plate"], fixed=FIXED, element="hex2")
+    s, _ = build(mesh, {"plate": mat}, nonlinear=["plate"], fixed=FIXED, element="hex2",
+                 thin_layers=thin)
     r = relax(s, f_ext=face_load(s, "impact_face", q_big), tol=1e-7)
     assert r.converged
     x = centre_deflection(s) / H
@@ -96,8 +101,8 @@ def test_membrane_stiffening_clamped_circular_plate():
     x_tim = next(z.real for z in np.roots([0.488, 0, 1, -rhs]) if abs(z.imag) < 1e-9)
     x_vk = von_karman_centre_deflection(rhs * 64, mat.nu)
     assert x < 0.4 * w_linear(q_big) / H               # membrane stiffening (~ x 3 here)
-    assert abs(x / x_vk - 1) < 0.03, (x, x_vk)          # measured +1.4 %
-    assert abs(x / x_tim - 1) < 0.06, (x, x_tim)        # measured -3.9 %
+    assert abs(x / x_vk - 1) < 0.03, (x, x_vk)          # measured +1.4 % (both rules)
+    assert abs(x / x_tim - 1) < 0.06, (x, x_tim)        # measured -3.9 % (both rules)
 
 
 def pulse_run(q, t_pulse=2e-4, t_end=4e-4, **relax_kw):

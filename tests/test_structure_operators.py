@@ -52,11 +52,13 @@ def test_free_free_bar_longitudinal_modes_near_n_c_over_2L():
         assert f == pytest.approx(n * c / (2 * L), rel=0.02)
 
 
-def test_clamped_plate_first_bending_frequency_kirchhoff():
+@pytest.mark.parametrize("thin", [[], ["plate"]], ids=["full_rule", "thin_layer_rule"])
+def test_clamped_plate_first_bending_frequency_kirchhoff(thin):
     """[Zhou2019] 150 x 150 x 1 mm 2024-T3 span clamped between frames, default resolution
-    (Hex2, 10 mm, one layer): f1 = 35.985 / (2 pi a^2) sqrt(D / (rho h)) (Leissa 1969)."""
+    (Hex2, 10 mm, one layer; the full rule and the thin-layer rule): f1 = 35.985 / (2 pi a^2)
+    sqrt(D / (rho h)) (Leissa 1969)."""
     m = meshes.bolted_plate()
-    s = Structure(m, {"plate": "al2024_t3"}, fixed=[Fixed("clamped")])
+    s = Structure(m, {"plate": "al2024_t3"}, fixed=[Fixed("clamped")], thin_layers=thin)
     f, _ = eigenmodes(s.K, s.mass, 2, s.free)
     mat, h, a = MATERIALS["al2024_t3"], 1e-3, 0.15
     D = mat.E * h ** 3 / (12 * (1 - mat.nu ** 2))

@@ -3,7 +3,8 @@
 Galerkin linear elasticity on hexahedra, K = sum_e int B^T C B dV (scikit-fem
 ``linear_elasticity``), consistent mass M = int rho N^T N dV lumped by row sums
 (M_ii = sum_j M_ij). Elements: ``hex1`` (8-node trilinear, 2x2x2 Gauss) or ``hex2`` (27-node
-triquadratic Lagrange, 3x3x3 Gauss, on the linear hexahedral geometry). Full-integration Hex1
+triquadratic Lagrange, 3x3x3 Gauss, on the linear hexahedral geometry; the elements of thin
+layers may take ``thin_layer_rule``'s 3 x 3 x 2). Full-integration Hex1
 locks in thin-plate bending; Hex2 with one element per layer does not (measured in
 ``docs/models.md``), and its row-sum lumped mass stays positive (the 20-node serendipity
 element's does not). Nodes are scikit-fem's DOF points: mesh vertices first (same indices as the
@@ -21,6 +22,7 @@ import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementHex1, ElementHex2, ElementVector, MeshHex, asm
 from skfem.models.elasticity import lame_parameters, linear_elasticity
 
+from . import thin_layer_rule
 from .location import PointLocation
 from .mesh_checks import check_corners, check_quadrature_points
 from .surfaces import SurfaceQuads
@@ -38,10 +40,14 @@ def _unit_mass(u, v, w):
 class Discretization(PointLocation, SurfaceQuads):
     """scikit-fem mesh and bases of a TargetMesh for one element kind."""
 
-    def __init__(self, tmesh, element: str = "hex1"):
+    def __init__(self, tmesh, element: str = "hex1", thin_elements=()):
         if element not in ELEMENTS:
             raise ValueError(f"structure.element = '{element}': expected one of "
                              f"{sorted(ELEMENTS)}")
+        thin_elements = np.asarray(thin_elements, dtype=np.int64)
+        if len(thin_elements) and element != "hex2":
+            raise ValueError(f"structure.thin_layers: element '{element}', expected 'hex2' "
+                             "(the thin-layer rule is a Hex2 rule)")
         self.tmesh, self.element = tmesh, element
         check_corners(tmesh)
         self.mesh = MeshHex(np.ascontiguousarray(tmesh.points.T),
@@ -53,12 +59,31 @@ class Discretization(PointLocation, SurfaceQuads):
         self.X = np.ascontiguousarray(self.sbasis.doflocs.T)          # (n_nodes, 3)
         self.conn = np.ascontiguousarray(self.sbasis.element_dofs.T)  # (nel, nne)
         check_quadrature_points(tmesh, self.sbasis)
+        self.thin_axis = np.full(self.mesh.t.shape[1], -1)       # -1: the full rule
+        self.thin_axis[thin_elements] = thin_layer_rule.thickness_axes(self.mesh, thin_elements)
 
     # -- operators --------------------------------------------------------------------
     def region_basis(self, elements, vector=True):
+        """The basis of an element set, with the full rule or, for elements of thin layers,
+        the thin-layer rule (``thin_layer_rule``); the set must share one of them."""
         cls = ELEMENTS[self.element][0]
         e = ElementVector(cls()) if vector else cls()
-        return Basis(self.mesh, e, intorder=self.intorder, elements=np.asarray(elements))
+        elements = np.asarray(elements)
+        axes = np.unique(self.thin_axis[elements])
+        if len(axes) > 1:
+            raise ValueError(f"structure.thin_layers: an element set mixes rules (thickness axes "
+                             f"{axes.tolist()}, -1 the full rule), expected one rule per region: "
+                             "a thin layer meshed by extrusion has one thickness axis")
+        if len(axes) == 0 or axes[0] < 0:
+            return Basis(self.mesh, e, intorder=self.intorder, elements=elements)
+        return Basis(self.mesh, e, quadrature=thin_layer_rule.rule(int(axes[0])), elements=elements)
+
+    def rule_groups(self, elements) -> list:
+        """``elements`` split into the sets that share a quadrature rule (the element order
+        kept within each)."""
+        elements = np.asarray(elements)
+        axes = self.thin_axis[elements]
+        return [elements[axes == a] for a in np.unique(axes)]
 
     def stiffness_skfem(self, elements, mat):
         """K of the elements by scikit-fem's ``linear_elasticity`` form (reference; slow for

@@ -1,8 +1,8 @@
 """The column pass's scratch and the material stages over it (Johnson-Cook, Prony, Mooney-Rivlin).
 
 ``column_pass`` computes an element's points side by side over one scratch array: one row per
-quantity, one column per point (NQ = 28 columns: Hex2's 27 points and a padding point that stays
-at F = I, sigma = 0, w = 0). This module holds the row layout and each material's stage at all of
+quantity, one column per point (rows NQ = 28 apart; nc <= NQ columns used: an element's points
+rounded up to a multiple of 4, the padding points at F = I, sigma = 0, w = 0). This module holds the row layout and each material's stage at all of
 an element's points, arranged as its physics allows:
 
 * **Johnson-Cook**: the elastic predictor (``johnson_cook.trial``) side by side, the radial
@@ -26,7 +26,7 @@ from ..materials import johnson_cook, mooney_rivlin, prony
 from ..materials.material_point import det9
 from .element_loop import JOHNSON_COOK, PRONY
 
-NQ = 28                   # scratch columns: an element's points, padded (at most 28)
+NQ = 28                   # scratch row length: an element's points, padded (at most 28)
 # scratch rows: new F, old F, old P / new P, sigma, trial von Mises stress (J-C) or the c:c
 # dissipation (Prony), J, work, w P M^T, Prony's frame R - I and its rate / branch change
 F_NEW, F_OLD, PIOLA, SIGMA, QTR, JM, WORK, PM, FRAME, CF = 0, 9, 18, 27, 33, 34, 35, 36, 45, 54
@@ -56,23 +56,23 @@ def put(S, row, q, values):
 
 
 @njit(cache=True, error_model="numpy")
-def material_points(mid, params, work, dt, S, hist, k0, nq):
+def material_points(mid, params, work, dt, S, hist, k0, nq, nc):
     """The material stage of model ``mid`` (``element_loop``'s ids: Johnson-Cook, Prony or
-    Mooney-Rivlin) at an element's points k0 .. k0 + nq - 1; ``work`` = ``element_loop.step_work``
-    of the step."""
+    Mooney-Rivlin) at an element's points k0 .. k0 + nq - 1 (nc scratch columns, the padded
+    ones included); ``work`` = ``element_loop.step_work`` of the step."""
     if mid == JOHNSON_COOK:
-        johnson_cook_points(params, dt, S, hist, k0, nq)
+        johnson_cook_points(params, dt, S, hist, k0, nq, nc)
     elif mid == PRONY:
-        prony_points(params, work, S, hist, k0, nq)
+        prony_points(params, work, S, hist, k0, nq, nc)
     else:
-        mooney_rivlin_points(params, S, hist, k0, nq)
+        mooney_rivlin_points(params, S, hist, k0, nq, nc)
 
 
 @njit(cache=True, error_model="numpy")
-def johnson_cook_points(params, dt, S, hist, k0, nq):
+def johnson_cook_points(params, dt, S, hist, k0, nq, nc):
     """Johnson-Cook at all of an element's points: the elastic predictor side by side, then the
     radial return where a point yields."""
-    for q in range(NQ):
+    for q in range(nc):
         a, qtr, jm = johnson_cook.trial(params, column9(S, F_NEW, q), column9(S, F_OLD, q),
                                         column6(S, SIGMA, q))
         put(S, SIGMA, q, a)
@@ -89,12 +89,12 @@ def johnson_cook_points(params, dt, S, hist, k0, nq):
 
 
 @njit(cache=True, error_model="numpy")
-def prony_points(params, fac, S, hist, k0, nq):
+def prony_points(params, fac, S, hist, k0, nq, nc):
     """Prony at all of an element's points (module docstring); ``fac`` = ``prony.step_factors``."""
     for q in range(nq):
         for m in range(9):
             S[(FRAME + m) * NQ + q] = hist[k0 + q, 1 + m]
-    for q in range(NQ):
+    for q in range(nc):
         s, r, cf, diss0, jm = prony.predictor(params, fac, column9(S, F_NEW, q),
                                               column9(S, F_OLD, q), column6(S, SIGMA, q),
                                               column9(S, FRAME, q))
@@ -111,17 +111,17 @@ def prony_points(params, fac, S, hist, k0, nq):
         for m in range(9):
             h[1 + m] = S[(FRAME + m) * NQ + q]
         put(S, CF, q, d)
-    for q in range(NQ):
+    for q in range(nc):
         put(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), prony.frame(column9(S, FRAME, q)),
                                        column6(S, CF, q)))
 
 
 @njit(cache=True, error_model="numpy")
-def mooney_rivlin_points(params, S, hist, k0, nq):
+def mooney_rivlin_points(params, S, hist, k0, nq, nc):
     """Mooney-Rivlin at all of an element's points: the stress side by side with J^(-2/3) from
     ``mooney_rivlin.inverse_cube_root_squared``; a point with J outside its range
     (``CUBE_ROOT_RANGE``) is done again one at a time with pow (NaN stress where J <= 0)."""
-    for q in range(NQ):
+    for q in range(nc):
         f = column9(S, F_NEW, q)
         J = det9(f)
         a, w = mooney_rivlin.stress(params, f, J, mooney_rivlin.inverse_cube_root_squared(J))

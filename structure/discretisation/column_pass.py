@@ -10,8 +10,9 @@ so that the compiler vectorises it:
   through numba's ``np.dot``; NB = 32 keeps each product below OpenBLAS's size for threading
   it, so the BLAS stays on the calling thread);
 * **the points of an element side by side**: F, P, the work and Pm for all of an element's
-  points at once, over a scratch with one row per quantity and one column per point (NQ = 28
-  columns: Hex2's 27 points and a padding point that stays at F = I, sigma = 0, w = 0), in loops
+  points at once, over a scratch with one row per quantity and one column per point (nc columns,
+  ``columns``: the points rounded up to a multiple of 4, so Hex2's 27 points take 28 and the
+  thin-layer rule's 18 take 20; a padding point stays at F = I, sigma = 0, w = 0), in loops
   the compiler turns into AVX2 code (``error_model="numpy"``: no Python zero-division checks;
   one scratch array with rows a fixed length apart, so it sees the rows do not overlap);
 * **the material** (``column_materials``): the parts of its update without a history side by
@@ -39,32 +40,39 @@ from .element_loop import chunk_count, first_piola, scatter, step_work, stamp_wi
 NB = 32                   # elements per block (module docstring: below OpenBLAS's threading size)
 
 
+def columns(nq: int) -> int:
+    """The columns of an element with nq points: nq rounded up to a multiple of 4 (a vector
+    of four doubles), at most NQ; the padding points stay at F = I, sigma = 0, w = 0."""
+    if nq > NQ:
+        raise ValueError(f"large_deformation.element = {nq} quadrature points: expected at most {NQ}")
+    return min(NQ, -(-nq // 4) * 4)
+
+
 def column_gradients(basis):
-    """(Gm (nn, 3 NQ), Ms (nel, 9, NQ), w (nel, NQ)) of a scalar scikit-fem basis: the reference
-    element's gradients at the Gauss points, Gm[a, i NQ + q] = dN_a/dxi_i (q), the inverse
-    Jacobians Ms[e, 3 i + j, q] = dxi_i/dX_j, so that dN_a/dX_j = sum_i Gm[a, i NQ + q]
-    Ms[e, 3 i + j, q] (scikit-fem's ``gbasis``), and the quadrature weights; the padding
-    columns q >= nq are zero."""
+    """(Gm (nn, 3 nc), Ms (nel, 9, nc), w (nel, nc)) of a scalar scikit-fem basis, nc =
+    ``columns(nq)``: the reference element's gradients at the Gauss points, Gm[a, i nc + q] =
+    dN_a/dxi_i (q), the inverse Jacobians Ms[e, 3 i + j, q] = dxi_i/dX_j, so that dN_a/dX_j =
+    sum_i Gm[a, i nc + q] Ms[e, 3 i + j, q] (scikit-fem's ``gbasis``), and the quadrature
+    weights; the padding columns q >= nq are zero."""
     X = basis.X
     G = np.stack([basis.elem.lbasis(X, i)[1] for i in range(basis.Nbfun)], axis=-1)  # (3, nq, nn)
     M = np.asarray(basis.mapping.invDF(X, tind=basis.tind))                          # (3, 3, e, q)
     nq, nn, ne = G.shape[1], G.shape[2], M.shape[2]
-    if nq > NQ:
-        raise ValueError(f"large_deformation.element = {nq} quadrature points: expected at most {NQ}")
-    Gm = np.zeros((nn, 3, NQ))
+    nc = columns(nq)
+    Gm = np.zeros((nn, 3, nc))
     Gm[:, :, :nq] = G.transpose(2, 0, 1)
-    Ms = np.zeros((ne, 9, NQ))
+    Ms = np.zeros((ne, 9, nc))
     Ms[:, :, :nq] = M.reshape(9, ne, nq).transpose(1, 0, 2)
-    w = np.zeros((ne, NQ))
+    w = np.zeros((ne, nc))
     w[:, :nq] = basis.dx
-    return Gm.reshape(nn, 3 * NQ), Ms, w
+    return Gm.reshape(nn, 3 * nc), Ms, w
 
 
 # ----------------------------------------------------------------------------- the stages
 @njit(cache=True, error_model="numpy")
 def block_gradients(U, Hb, u, conn, Gm, blk):
     """(e0, nb) of block ``blk`` (elements e0 .. e0 + nb - 1) and its displacement gradients
-    in the reference frame, Hb[3 r + i, k NQ + q] = sum_a u_ia dN_a/dxi_k, one matrix product."""
+    in the reference frame, Hb[3 r + i, k nc + q] = sum_a u_ia dN_a/dxi_k, one matrix product."""
     e0 = blk * NB
     nb = min(NB, conn.shape[0] - e0)
     gather(U, u, conn, e0, nb)
@@ -74,7 +82,7 @@ def block_gradients(U, Hb, u, conn, Gm, blk):
 
 @njit(cache=True, error_model="numpy")
 def block_forces(Pb, GmT, fe, e0, nb):
-    """The block's element forces fe[e0 + r, i, a] = sum_(k, q) Pb[3 r + i, k NQ + q] dN_a/dxi_k,
+    """The block's element forces fe[e0 + r, i, a] = sum_(k, q) Pb[3 r + i, k nc + q] dN_a/dxi_k,
     one matrix product."""
     np.dot(Pb[:3 * nb], GmT, fe[e0:e0 + nb].reshape((3 * nb, fe.shape[2])))
 
@@ -91,14 +99,15 @@ def gather(U, u, conn, e0, nb):
 @njit(cache=True, error_model="numpy")
 def deformation(S, Hb, r, Ms, e, identity):
     """F = identity I + H M at the element's points (1: the deformation gradient, 0: the
-    displacement gradient), from its gradient rows Hb[3 r + i, k NQ + q]."""
+    displacement gradient), from its gradient rows Hb[3 r + i, k nc + q]."""
+    nc = Ms.shape[2]
     for i in range(3):
         for j in range(3):
             d = identity if i == j else 0.0
-            for q in range(NQ):
+            for q in range(nc):
                 S[(F_NEW + 3 * i + j) * NQ + q] = d + (Hb[3 * r + i, q] * Ms[e, j, q]
-                                                       + Hb[3 * r + i, NQ + q] * Ms[e, 3 + j, q]
-                                                       + Hb[3 * r + i, 2 * NQ + q] * Ms[e, 6 + j, q])
+                                                       + Hb[3 * r + i, nc + q] * Ms[e, 3 + j, q]
+                                                       + Hb[3 * r + i, 2 * nc + q] * Ms[e, 6 + j, q])
 
 
 @njit(cache=True, error_model="numpy")
@@ -119,7 +128,7 @@ def piola(S, Ms, w, e):
     """At the element's points: P = sigma cof(F) (over the old P rows, after the trapezoidal
     work (P_old + P) : (F - F_old) into the work row) and Pm = w P M^T. The scratch is the only
     array written (one array: the compiler sees its rows apart and vectorises)."""
-    for q in range(NQ):
+    for q in range(Ms.shape[2]):
         f = column9(S, F_NEW, q)
         fo = column9(S, F_OLD, q)
         po = column9(S, PIOLA, q)
@@ -155,7 +164,7 @@ def _piola_row(S, q, wq, i, r0, r1, r2, m):
 def hooke(S, Ms, w, e, lam, mu):
     """Small strain at the element's points, from the displacement gradient in the F_NEW rows:
     sigma = lam tr(eps) I + 2 mu eps, eps = sym(grad u), and Pm = w sigma M^T."""
-    for q in range(NQ):
+    for q in range(Ms.shape[2]):
         g = column9(S, F_NEW, q)
         t = lam * (g[0] + g[4] + g[8])
         s01 = mu * (g[1] + g[3]); s02 = mu * (g[2] + g[6]); s12 = mu * (g[5] + g[7])
@@ -169,11 +178,12 @@ def hooke(S, Ms, w, e, lam, mu):
 
 @njit(cache=True, error_model="numpy")
 def to_block(S, Pb, r):
-    """The element's Pm rows into rows 3 r .. 3 r + 2 of the block (Pb[3 r + i, j NQ + q])."""
+    """The element's Pm rows into rows 3 r .. 3 r + 2 of the block (Pb[3 r + i, j nc + q])."""
+    nc = Pb.shape[1] // 3
     for i in range(3):
         for j in range(3):
-            for q in range(NQ):
-                Pb[3 * r + i, j * NQ + q] = S[(PM + 3 * i + j) * NQ + q]
+            for q in range(nc):
+                Pb[3 * r + i, j * nc + q] = S[(PM + 3 * i + j) * NQ + q]
 
 
 @njit(cache=True, error_model="numpy")
@@ -191,13 +201,13 @@ def store_state(S, F, P, sigma, wint, k0, nq):
 
 
 @njit(cache=True, error_model="numpy")
-def _scratch(nn, nq):
-    """A chunk's scratch: U, the gradient and Pm blocks, and the point rows (the padding points
-    at F_old = I)."""
+def _scratch(nn, nq, nc):
+    """A chunk's scratch: U, the gradient and Pm blocks (nc columns per direction), and the
+    point rows (the padding points at F_old = I)."""
     S = np.zeros(ROWS * NQ)
     for q in range(nq, NQ):
         S[F_OLD * NQ + q] = 1.0; S[(F_OLD + 4) * NQ + q] = 1.0; S[(F_OLD + 8) * NQ + q] = 1.0
-    return np.zeros((3 * NB, nn)), np.zeros((3 * NB, 3 * NQ)), np.zeros((3 * NB, 3 * NQ)), S
+    return np.zeros((3 * NB, nn)), np.zeros((3 * NB, 3 * nc)), np.zeros((3 * NB, 3 * nc)), S
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -212,7 +222,7 @@ def material_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchu
     ne, nn = conn.shape[0], conn.shape[1]
     nblocks = (ne + NB - 1) // NB
     for ch in prange(nchunk):
-        U, Hb, Pb, S = _scratch(nn, nq)
+        U, Hb, Pb, S = _scratch(nn, nq, Ms.shape[2])
         for blk in range(ch, nblocks, nchunk):
             e0, nb = block_gradients(U, Hb, u, conn, Gm, blk)
             for r in range(nb):
@@ -221,7 +231,7 @@ def material_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchu
                     continue
                 deformation(S, Hb, r, Ms, e, 1.0)
                 load_state(S, F, P, sigma, e * nq, nq)
-                material_points(mid, params, work, dt, S, hist, e * nq, nq)
+                material_points(mid, params, work, dt, S, hist, e * nq, nq, Ms.shape[2])
                 piola(S, Ms, w, e)
                 to_block(S, Pb, r)
                 store_state(S, F, P, sigma, wint, e * nq, nq)
@@ -245,7 +255,7 @@ def elastic_forces(elements, lame, x, fe, nchunk):
     Gm^T, Ms, w, nq), ``lame`` (nel, 2) = (lam, mu) per element."""
     conn, Gm, GmT, Ms, w, nq = elements
     for ch in prange(nchunk):
-        U, Hb, Pb, S = _scratch(conn.shape[1], nq)
+        U, Hb, Pb, S = _scratch(conn.shape[1], nq, Ms.shape[2])
         for blk in range(ch, (conn.shape[0] + NB - 1) // NB, nchunk):
             e0, nb = block_gradients(U, Hb, x, conn, Gm, blk)
             hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb)

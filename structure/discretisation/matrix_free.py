@@ -24,22 +24,32 @@ from .element_loop import chunk_count, scatter
 
 class MatrixFreeElastic:
     """K x of the linear-elastic regions ``regions`` (name -> ``ElasticMaterial``) of a Hex2
-    ``Discretization``: ``add_product(x, f)`` adds it into f (flat, 3 n_nodes)."""
+    ``Discretization``: ``add_product(x, f)`` adds it into f (flat, 3 n_nodes). The elements
+    are taken in groups that share a quadrature rule (``Discretization.rule_groups``)."""
 
     def __init__(self, disc, mesh, regions: dict):
         self.regions = list(regions)
         parts = [np.asarray(mesh.region(r)) for r in self.regions]
+        lame = np.concatenate([np.tile(lame_parameters(m.E, m.nu), (len(el), 1))
+                               for m, el in zip(regions.values(), parts)])
         elements = np.concatenate(parts)
+        position = {e: i for i, e in enumerate(elements)}
+        self.groups = [self._group(disc, g, lame[[position[e] for e in g]])
+                       for g in disc.rule_groups(elements)]
+
+    @staticmethod
+    def _group(disc, elements, lame):
+        """(element data of ``column_pass.elastic_forces``, Lame parameters, alive, forces) of
+        elements that share a rule."""
         b = disc.region_basis(elements, vector=False)
         Gm, Ms, w = column_pass.column_gradients(b)
         conn = np.ascontiguousarray(b.element_dofs.T)
-        self.elements = (conn, Gm, np.ascontiguousarray(Gm.T), Ms, w, int(b.X.shape[1]))
-        self.lame = np.concatenate([np.tile(lame_parameters(m.E, m.nu), (len(el), 1))
-                                    for m, el in zip(regions.values(), parts)])
-        self.alive = np.ones(len(elements), dtype=np.uint8)
-        self._fe = np.zeros((len(elements), 3, conn.shape[1]))
+        data = (conn, Gm, np.ascontiguousarray(Gm.T), Ms, w, int(b.X.shape[1]))
+        return data, np.ascontiguousarray(lame), np.ones(len(elements), dtype=np.uint8), \
+            np.zeros((len(elements), 3, conn.shape[1]))
 
     def add_product(self, x, f) -> None:
         """f += K_regions x (x, f flat over the 3 n_nodes DOFs)."""
-        column_pass.elastic_forces(self.elements, self.lame, x, self._fe, chunk_count(len(self.alive)))
-        scatter(self.elements[0], self._fe, self.alive, f)
+        for data, lame, alive, fe in self.groups:
+            column_pass.elastic_forces(data, lame, x, fe, chunk_count(len(alive)))
+            scatter(data[0], fe, alive, f)
