@@ -2,8 +2,9 @@
 
 ``column_pass`` computes an element's points side by side over one scratch array: one row per
 quantity, one column per point (rows NQ = 28 apart; nc <= NQ columns used: an element's points
-rounded up to a multiple of 4, the padding points at F = I, sigma = 0, w = 0). This module holds the row layout and each material's stage at all of
-an element's points, arranged as its physics allows:
+rounded up to a multiple of 4, the padding points at F = I, sigma = 0, w = 0). This module
+holds the row layout and each material's stage at all of an element's points, arranged as its
+physics allows:
 
 * **Johnson-Cook**: the elastic predictor (``johnson_cook.trial``) side by side, the radial
   return (``johnson_cook.radial_return``) one point at a time, cheap where the trial stress stays

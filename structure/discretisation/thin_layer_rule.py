@@ -51,12 +51,13 @@ def thickness_axes(mesh, elements) -> np.ndarray:
     """(ne,) the reference axis (0, 1, 2) of each element's thickness: the axis along which the
     centres of its two opposite faces are closest; ``mesh`` a scikit-fem MeshHex."""
     elements = np.asarray(elements)
+    mapping = mesh.mapping()
     half = np.full((3, 1), 0.5)
     extents = []
     for k in range(3):
         lo, hi = half.copy(), half.copy()
         lo[k], hi[k] = 0.0, 1.0
-        a = mesh.mapping().F(lo, tind=elements)[:, :, 0]
-        b = mesh.mapping().F(hi, tind=elements)[:, :, 0]
+        a = mapping.F(lo, tind=elements)[:, :, 0]
+        b = mapping.F(hi, tind=elements)[:, :, 0]
         extents.append(np.linalg.norm(b - a, axis=0))
     return np.argmin(np.stack(extents), axis=0)
