@@ -138,19 +138,9 @@ class StructureTarget:
         return self.structure.stable_dt()
 
     def step_counts(self) -> dict:
-        """What one structure step works through (``step_plan.TARGET_NS``'s keys): DOFs, stored
-        3 x 3 stiffness blocks, matrix-free elastic points, and the quadrature points of each
-        nonlinear region under its material's class name."""
-        s = self.structure
-        counts = {"dof": 3 * s.n_nodes, "block": s.K_blocks.nnz / 9}
-        if s.matrix_free is not None:
-            counts["matrix_free_point"] = sum(int(np.count_nonzero(data[4]))    # weights, padding 0
-                                              for data, *_ in s.matrix_free.groups)
-        for c in s.contributors:
-            if hasattr(c, "material") and hasattr(c, "n_qp"):
-                key = type(c.material).__name__
-                counts[key] = counts.get(key, 0) + c.n_elements * c.n_qp
-        return counts
+        """What one structure step works through (``step_plan.TARGET_NS``'s keys):
+        ``Structure.step_counts``."""
+        return self.structure.step_counts()
 
     def advance(self, dt, node_force):
         """One structure step under the nodal contact force held over it."""

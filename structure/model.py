@@ -148,6 +148,20 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         self.K_blocks = K.tocsr().tobsr(blocksize=(3, 3))
         self.K_blocks.sort_indices()
 
+    def step_counts(self) -> dict:
+        """What one step works through: ``dof`` (3 n_nodes), ``block`` (stored 3 x 3 blocks of
+        the stepped K), ``matrix_free_point`` (quadrature points of the matrix-free elastic
+        regions) and, per nonlinear contributor, its live and dead quadrature points under its
+        material's class name (e.g. ``JohnsonCook``)."""
+        counts = {"dof": 3 * self.n_nodes, "block": self.K_blocks.nnz / 9}
+        if self.matrix_free is not None:
+            counts["matrix_free_point"] = self.matrix_free.points()
+        for c in self.contributors:
+            if hasattr(c, "material") and hasattr(c, "n_qp"):
+                key = type(c.material).__name__
+                counts[key] = counts.get(key, 0) + c.n_elements * c.n_qp
+        return counts
+
     def _free_dofs(self) -> np.ndarray:
         """The DOF mask (3 n_nodes,): 0 on the components the ``fixed`` groups hold, else 1."""
         free = np.ones(3 * self.n_nodes)

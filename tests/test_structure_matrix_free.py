@@ -45,7 +45,8 @@ def test_matrix_free_product_equals_the_assembled_stiffness():
 def test_matrix_free_product_with_a_thin_layer_region():
     """The lower layer on the thin-layer rule, the upper on the full rule: the matrix-free
     product takes the two groups and equals the assembled K x (built with the same rules) to
-    1e-12; K differs from the all-full-rule model's (the rule is in use)."""
+    1e-12; K differs from the all-full-rule model's (the rule is in use); the step counts hold
+    18 and 27 points per element."""
     mesh = two_region_box()
     mats = {"lower": GLASS, "upper": STEEL}
     s = Structure(mesh, mats, element="hex2", thin_layers=["lower"])
@@ -57,6 +58,8 @@ def test_matrix_free_product_with_a_thin_layer_region():
     assert np.abs(f - ref).max() <= 1e-12 * np.abs(ref).max()
     full = Structure(mesh, mats, element="hex2")
     assert np.abs(full.K @ x - ref).max() > 1e-6 * np.abs(ref).max()
+    n = {r: len(mesh.region(r)) for r in mats}        # the step plan's count: no padding points
+    assert s.step_counts()["matrix_free_point"] == 18 * n["lower"] + 27 * n["upper"]
 
 
 def test_matrix_free_steps_equal_the_assembled_ones():

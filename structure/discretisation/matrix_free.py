@@ -48,6 +48,10 @@ class MatrixFreeElastic:
         return data, np.ascontiguousarray(lame), np.ones(len(elements), dtype=np.uint8), \
             np.zeros((len(elements), 3, conn.shape[1]))
 
+    def points(self) -> int:
+        """The quadrature points of the regions (the padding columns not counted)."""
+        return sum(int(np.count_nonzero(data[4])) for data, *_ in self.groups)
+
     def add_product(self, x, f) -> None:
         """f += K_regions x (x, f flat over the 3 n_nodes DOFs)."""
         for data, lame, alive, fe in self.groups:
