@@ -65,12 +65,11 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
             raise ValueError(f"materials: no material for region(s) {missing}, expected one "
                              f"for each of {list(mesh.regions)}")
         self.materials = {r: get_material(m) for r, m in materials.items()}
-        self.thin_layers = list(thin_layers)
-        for r in self.thin_layers:
+        for r in thin_layers:
             if r not in materials:
                 raise ValueError(f"structure.thin_layers: region '{r}' is not a region of the mesh, "
                                  f"expected one of {sorted(materials)}")
-        thin = [np.asarray(mesh.region(r)) for r in self.thin_layers]
+        thin = [np.asarray(mesh.region(r)) for r in thin_layers]
         self.disc = Discretization(mesh, self.element, np.concatenate(thin) if thin else ())
         self.n_nodes = self.disc.n_nodes
         self.X = self.disc.X

@@ -79,11 +79,9 @@ class Discretization(PointLocation, SurfaceQuads):
         return Basis(self.mesh, e, quadrature=thin_layer_rule.rule(int(axes[0])), elements=elements)
 
     def rule_groups(self, elements) -> list:
-        """``elements`` split into the sets that share a quadrature rule (the element order
-        kept within each)."""
-        elements = np.asarray(elements)
-        axes = self.thin_axis[elements]
-        return [elements[axes == a] for a in np.unique(axes)]
+        """The positions in ``elements`` of each set that shares a quadrature rule (in order)."""
+        axes = self.thin_axis[np.asarray(elements)]
+        return [np.flatnonzero(axes == a) for a in np.unique(axes)]
 
     def stiffness_skfem(self, elements, mat):
         """K of the elements by scikit-fem's ``linear_elasticity`` form (reference; slow for

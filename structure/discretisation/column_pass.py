@@ -263,8 +263,8 @@ def elastic_forces(elements, lame, x, fe, nchunk):
 
 
 def run(c, u, dt, f_int) -> None:
-    """``LargeDeformation.add_force`` of a Johnson-Cook or Prony region: the element pass, the
-    scatter."""
+    """``LargeDeformation.add_force`` of a Johnson-Cook, Prony or Mooney-Rivlin region: the
+    element pass, the scatter."""
     element_pass(c, u, dt)
     scatter(c.conn, c._fe, c.alive, f_int)
 

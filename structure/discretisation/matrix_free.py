@@ -33,9 +33,7 @@ class MatrixFreeElastic:
         lame = np.concatenate([np.tile(lame_parameters(m.E, m.nu), (len(el), 1))
                                for m, el in zip(regions.values(), parts)])
         elements = np.concatenate(parts)
-        position = {e: i for i, e in enumerate(elements)}
-        self.groups = [self._group(disc, g, lame[[position[e] for e in g]])
-                       for g in disc.rule_groups(elements)]
+        self.groups = [self._group(disc, elements[g], lame[g]) for g in disc.rule_groups(elements)]
 
     @staticmethod
     def _group(disc, elements, lame):
