@@ -59,8 +59,9 @@ def test_reference_gradients_times_inverse_jacobian_are_the_gradients():
 @pytest.mark.parametrize("name", sorted(MATERIALS))
 def test_fused_loop_equals_unfused_path(name, element):
     """40 steps of a growing bending-and-stretching field with a rotation (plastic models yield,
-    polycarbonate fails at some points), two elements killed half way: forces, sigma, hist, P,
-    wint and the energies of the two paths agree to round-off (at the live points: the unfused
+    polycarbonate fails at some points), two elements killed half way: forces, sigma, hist, P
+    (where the fused pass keeps it: the column pass forms it from sigma and F), wint and the
+    energies of the two paths agree to round-off (at the live points: the unfused
     path still updates the dead ones with zero increments, the fused loop skips them)."""
     mat, amp = MATERIALS[name]
     mesh = distorted_box()
@@ -88,7 +89,7 @@ def test_fused_loop_equals_unfused_path(name, element):
             fused.kill([0, 5])
             plain.kill([0, 5])
     live = np.repeat(fused.alive == 1, fused.n_qp)    # dead points: the fused loop skips them
-    for a in ("sigma", "hist", "P", "wint", "F"):
+    for a in ("sigma", "hist", "wint", "F") + (("P",) if fused.P is not None else ()):
         va, vb = getattr(fused, a)[live], getattr(plain, a)[live]
         assert np.abs(va - vb).max() <= 1e-8 * max(np.abs(vb).max(), 1e-300), a
     assert abs(fused.energy() - plain.energy()) <= 1e-9 * abs(plain.energy())

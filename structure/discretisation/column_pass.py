@@ -9,7 +9,8 @@ so that the compiler vectorises it:
   forces, Pm (3 NB x 3 NQ) times Gm^T, straight into the element forces fe (BLAS dgemm
   through numba's ``np.dot``; NB = 32 keeps each product below OpenBLAS's size for threading
   it, so the BLAS stays on the calling thread);
-* **the points of an element side by side**: F, P, the work and Pm for all of an element's
+* **the points of an element side by side**: F, P (the old P from sigma cof(F): the state
+  keeps none), the work and Pm for all of an element's
   points at once, over a scratch with one row per quantity and one column per point (nc columns,
   ``columns``: the points rounded up to a multiple of 4, so Hex2's 27 points take 28 and the
   thin-layer rule's 18 take 20; a padding point stays at F = I, sigma = 0, w = 0), in loops
@@ -111,16 +112,28 @@ def deformation(S, Hb, r, Ms, e, identity):
 
 
 @njit(cache=True, error_model="numpy")
-def load_state(S, F, P, sigma, k0, nq):
-    """The points' old F, old P and sigma into the scratch (point k0 + q in column q)."""
+def load_state(S, F, sigma, k0, nq, nc):
+    """The points' old F and sigma into the scratch (point k0 + q in column q), and their old
+    P = sigma cof(F) from them (the state keeps no P: 72 bytes a point less to read and write
+    every step, for some 60 flops a point in vector loops)."""
     for q in range(nq):
         k = k0 + q
         for i in range(3):
             for j in range(3):
                 S[(F_OLD + 3 * i + j) * NQ + q] = F[k, i, j]
-                S[(PIOLA + 3 * i + j) * NQ + q] = P[k, i, j]
         for i in range(6):
             S[(SIGMA + i) * NQ + q] = sigma[k, i]
+    for q in range(nc):
+        p = first_piola(column9(S, F_OLD, q), column6(S, SIGMA, q))
+        _put_row(S, PIOLA, q, 0, p[0]); _put_row(S, PIOLA, q, 1, p[1]); _put_row(S, PIOLA, q, 2, p[2])
+
+
+@njit(cache=True, inline="always")
+def _put_row(S, row, q, i, r):
+    """Row i of a 3 x 3 (a 3-tuple) into rows row + 3 i .. row + 3 i + 2 at point q."""
+    S[(row + 3 * i) * NQ + q] = r[0]
+    S[(row + 3 * i + 1) * NQ + q] = r[1]
+    S[(row + 3 * i + 2) * NQ + q] = r[2]
 
 
 @njit(cache=True, error_model="numpy")
@@ -187,14 +200,13 @@ def to_block(S, Pb, r):
 
 
 @njit(cache=True, error_model="numpy")
-def store_state(S, F, P, sigma, wint, k0, nq):
-    """The points' new F, P, sigma and work increment from the scratch into the state."""
+def store_state(S, F, sigma, wint, k0, nq):
+    """The points' new F, sigma and work increment from the scratch into the state."""
     for q in range(nq):
         k = k0 + q
         for i in range(3):
             for j in range(3):
                 F[k, i, j] = S[(F_NEW + 3 * i + j) * NQ + q]
-                P[k, i, j] = S[(PIOLA + 3 * i + j) * NQ + q]
         for i in range(6):
             sigma[k, i] = S[(SIGMA + i) * NQ + q]
         wint[k] += 0.5 * S[WORK * NQ + q]
@@ -211,11 +223,11 @@ def _scratch(nn, nq, nc):
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def material_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchunk):
+def material_forces(material, elements, u, dt, F, sigma, hist, wint, fe, nchunk):
     """One element pass (module docstring) over the live elements. ``material`` = (id, params,
     the step's work: ``column_materials.material_points``); ``elements`` = (conn, Gm, Gm^T, Ms,
     w, alive, nq) of ``column_gradients``, read only; the arrays the pass writes (F, sigma, hist,
-    P, wint, fe) come on their own (a prange loop's writes to an array unpacked from a tuple are
+    wint, fe) come on their own (a prange loop's writes to an array unpacked from a tuple are
     lost in numba 0.68.1: docs/architecture.md)."""
     mid, params, work = material
     conn, Gm, GmT, Ms, w, alive, nq = elements
@@ -230,11 +242,11 @@ def material_forces(material, elements, u, dt, F, sigma, hist, P, wint, fe, nchu
                 if alive[e] == 0:
                     continue
                 deformation(S, Hb, r, Ms, e, 1.0)
-                load_state(S, F, P, sigma, e * nq, nq)
+                load_state(S, F, sigma, e * nq, nq, Ms.shape[2])
                 material_points(mid, params, work, dt, S, hist, e * nq, nq, Ms.shape[2])
                 piola(S, Ms, w, e)
                 to_block(S, Pb, r)
-                store_state(S, F, P, sigma, wint, e * nq, nq)
+                store_state(S, F, sigma, wint, e * nq, nq)
             block_forces(Pb, GmT, fe, e0, nb)
 
 
@@ -273,7 +285,7 @@ def element_pass(c, u, dt) -> None:
     """``material_forces`` over the elements of ``LargeDeformation`` ``c``."""
     material = (c.material_id, c.params, step_work(c.material_id, c.params, dt))
     material_forces(material, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp), u, dt, c.F,
-                        c.sigma, c.hist, c.P, c.wint, c._fe, chunk_count(c.n_elements))
+                    c.sigma, c.hist, c.wint, c._fe, chunk_count(c.n_elements))
 
 
 stamp_with_materials(material_forces, column_materials)

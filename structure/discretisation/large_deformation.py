@@ -156,8 +156,9 @@ class LargeDeformation:
     with ``params()``, ``n_history``, ``update_batch``, ``rho``, ``dilatational_modulus()``).
 
     State (numpy arrays, per quadrature point k = e * nqp + q): ``F`` (n, 3, 3), ``sigma``
-    (n, 6) Cauchy Voigt, ``hist`` (n, n_history), ``P`` (n, 3, 3) first Piola, ``wint`` (n,)
-    internal work per reference volume; per element ``alive`` (nel,) uint8 (erosion).
+    (n, 6) Cauchy Voigt, ``hist`` (n, n_history), ``P`` (n, 3, 3) first Piola (None in the
+    column pass, which forms the old P from sigma and F), ``wint`` (n,) internal work per
+    reference volume; per element ``alive`` (nel,) uint8 (erosion).
     ``fused=False`` runs the unfused path even for a model the fused loop knows (tests,
     benchmarks)."""
 
@@ -199,7 +200,7 @@ class LargeDeformation:
         self.alive = np.ones(ne, dtype=np.uint8)
         self.F = np.tile(np.eye(3), (n, 1, 1))
         self._F_new = self.F.copy() if self.material_id < 0 else None
-        self.P = np.zeros((n, 3, 3))
+        self.P = None if self.columns else np.zeros((n, 3, 3))    # the column pass needs none
         self.sigma = np.zeros((n, 6))
         self.hist = np.zeros((n, material.n_history))
         self.wint = np.zeros(n)
@@ -241,7 +242,8 @@ class LargeDeformation:
             self.alive[e] = 0
             pts = slice(e * self.n_qp, (e + 1) * self.n_qp)
             self.sigma[pts] = 0.0
-            self.P[pts] = 0.0
+            if self.P is not None:
+                self.P[pts] = 0.0
             self.F[pts] = np.eye(3)
             if self._F_new is not None:
                 self._F_new[pts] = np.eye(3)
