@@ -283,37 +283,47 @@ def _face_geometry(nodes, tris, tedge, normals, area, centres, radii, enormal, v
     """Unit normals (right-hand rule), areas, centroids and bounding radii of the triangles, and
     the pseudo-normals (Baerentzen & Aanaes 2005) of the edges (sum of their faces' normals) and
     vertices (angle-weighted), unnormalised: only their sign test is used. Returns the number of
-    degenerate (zero-area) triangles. One pass, no temporaries."""
+    degenerate (zero-area) triangles. One pass over scalars (no array temporaries: an
+    allocation per triangle cost more than its arithmetic)."""
     bad = 0
     enormal[:] = 0.0
     vnormal[:] = 0.0
     for t in range(tris.shape[0]):
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        e1 = nodes[b] - nodes[a]
-        e2 = nodes[c] - nodes[a]
-        n0 = e1[1] * e2[2] - e1[2] * e2[1]
-        n1 = e1[2] * e2[0] - e1[0] * e2[2]
-        n2 = e1[0] * e2[1] - e1[1] * e2[0]
+        x0, y0, z0 = _node(nodes, tris[t, 0])
+        x1, y1, z1 = _node(nodes, tris[t, 1])
+        x2, y2, z2 = _node(nodes, tris[t, 2])
+        n0, n1, n2 = _cross(x1 - x0, y1 - y0, z1 - z0, x2 - x0, y2 - y0, z2 - z0)
         a2 = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
         if a2 <= 0.0:
             bad += 1
             a2 = 1.0
-        normals[t, 0], normals[t, 1], normals[t, 2] = n0 / a2, n1 / a2, n2 / a2
+        n0, n1, n2 = n0 / a2, n1 / a2, n2 / a2
+        normals[t, 0], normals[t, 1], normals[t, 2] = n0, n1, n2
         area[t] = 0.5 * a2
-        r = 0.0
-        for d in range(3):
-            centres[t, d] = (nodes[a, d] + nodes[b, d] + nodes[c, d]) / 3.0
+        cx, cy, cz = (x0 + x1 + x2) / 3.0, (y0 + y1 + y2) / 3.0, (z0 + z1 + z2) / 3.0
+        centres[t, 0], centres[t, 1], centres[t, 2] = cx, cy, cz
+        radii[t] = math.sqrt(max((x0 - cx) ** 2 + (y0 - cy) ** 2 + (z0 - cz) ** 2,
+                                 (x1 - cx) ** 2 + (y1 - cy) ** 2 + (z1 - cz) ** 2,
+                                 (x2 - cx) ** 2 + (y2 - cy) ** 2 + (z2 - cz) ** 2))
+        # the corner angles, atan2(|u x v|, u.v) with |u x v| = a2 at every corner
+        angles = (math.atan2(a2, (x1 - x0) * (x2 - x0) + (y1 - y0) * (y2 - y0) + (z1 - z0) * (z2 - z0)),
+                  math.atan2(a2, (x2 - x1) * (x0 - x1) + (y2 - y1) * (y0 - y1) + (z2 - z1) * (z0 - z1)),
+                  math.atan2(a2, (x0 - x2) * (x1 - x2) + (y0 - y2) * (y1 - y2) + (z0 - z2) * (z1 - z2)))
         for k in range(3):
-            q, q1, q2 = tris[t, k], tris[t, (k + 1) % 3], tris[t, (k + 2) % 3]
-            r = max(r, math.sqrt((nodes[q, 0] - centres[t, 0]) ** 2 + (nodes[q, 1] - centres[t, 1]) ** 2
-                                 + (nodes[q, 2] - centres[t, 2]) ** 2))
-            u, v = nodes[q1] - nodes[q], nodes[q2] - nodes[q]
-            angle = math.atan2(a2, u[0] * v[0] + u[1] * v[1] + u[2] * v[2])   # |u x v| = a2 at any corner
-            for d in range(3):
-                enormal[tedge[t, k], d] += normals[t, d]
-                vnormal[q, d] += angle * normals[t, d]
-        radii[t] = r
+            e, q, w = tedge[t, k], tris[t, k], angles[k]
+            enormal[e, 0] += n0; enormal[e, 1] += n1; enormal[e, 2] += n2
+            vnormal[q, 0] += w * n0; vnormal[q, 1] += w * n1; vnormal[q, 2] += w * n2
     return bad
+
+
+@njit(cache=True, inline="always")
+def _node(nodes, a):
+    return nodes[a, 0], nodes[a, 1], nodes[a, 2]
+
+
+@njit(cache=True, inline="always")
+def _cross(u0, u1, u2, v0, v1, v2):
+    return u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
 
 
 class ContactSurface:
