@@ -33,6 +33,7 @@ from .materials.linear_elastic import ElasticMaterial, get_material
 from .stepping.accounting import MassEnergyAccount
 from .stepping.explicit import ExplicitStepping, ForceContributor
 from .stepping.mass_scaling import SelectiveMassScaling
+from .stepping.node_blocks import NodeBlocks
 from .stepping.small_elements import in_plane_size, node_factors
 
 
@@ -134,7 +135,8 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
     def _stepping_operators(self, matrix_free: bool) -> None:
         """What the step multiplies: the elastic Hex2 regions matrix-free (``matrix_free``:
         ``discretisation.matrix_free``, None when off or none), the rest of K (the other
-        regions, ties, springs) in 3 x 3 node blocks (``K_blocks``); K itself stays whole."""
+        regions, ties, springs) in 3 x 3 node blocks (``K_blocks``: ``stepping.node_blocks``, the
+        upper triangle of a symmetric K); K itself stays whole."""
         mf = {r: m for r, m in self.materials.items()
               if matrix_free and self.element == "hex2" and isinstance(m, ElasticMaterial)}
         self.matrix_free = MatrixFreeElastic(self.disc, self.mesh, mf) if mf else None
@@ -144,15 +146,14 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
             for part in ([Kr for r, Kr in self.K_regions.items() if r not in mf]
                          + list(self.K_ties.values()) + list(self.K_springs.values())):
                 K = K + part
-        self.K_blocks = K.tocsr().tobsr(blocksize=(3, 3))
-        self.K_blocks.sort_indices()
+        self.K_blocks = NodeBlocks(K)
 
     def step_counts(self) -> dict:
         """What one step works through: ``dof`` (3 n_nodes), ``block`` (stored 3 x 3 blocks of
         the stepped K), ``matrix_free_point`` (quadrature points of the matrix-free elastic
         regions) and, per nonlinear contributor, its live and dead quadrature points under its
         material's class name (e.g. ``JohnsonCook``)."""
-        counts = {"dof": 3 * self.n_nodes, "block": self.K_blocks.nnz / 9}
+        counts = {"dof": 3 * self.n_nodes, "block": self.K_blocks.n_blocks}
         if self.matrix_free is not None:
             counts["matrix_free_point"] = self.matrix_free.points()
         for c in self.contributors:

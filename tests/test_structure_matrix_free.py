@@ -76,7 +76,7 @@ def test_matrix_free_steps_equal_the_assembled_ones():
         f[s.surface_nodes("x1"), 2] = -5.0
         for _ in range(200):
             s.step(dt, f)
-        runs[mf] = (s.u.copy(), s.energies(), s.K_blocks.nnz)
+        runs[mf] = (s.u.copy(), s.energies(), s.K_blocks.n_blocks)
     (u1, e1, nnz1), (u0, e0, nnz0) = runs[True], runs[False]
     assert np.abs(u0).max() > 0 and nnz1 == 0 and nnz0 > 0
     assert np.abs(u1 - u0).max() <= 1e-9 * np.abs(u0).max()

@@ -102,19 +102,19 @@ def test_cantilever_tip_displacement_beam_theory():
 
 @pytest.mark.parametrize("element", ["hex1", "hex2"])
 def test_stepping_matvec_of_node_blocks_equals_the_assembled_stiffness(element):
-    """The step's internal force K (u + beta v) from K's 3 x 3 node blocks (``block_matvec``,
-    parallel) plus, for Hex2, the matrix-free product of the elastic regions equals scipy's
-    product with the assembled CSR K to round-off, ties included."""
-    from structure.stepping.kernels import block_matvec
+    """The step's internal force K (u + beta v) from K's 3 x 3 node blocks (``NodeBlocks``: the
+    upper triangle of the symmetric K, parallel) plus, for Hex2, the matrix-free product of the
+    elastic regions equals scipy's product with the assembled CSR K to round-off, ties
+    included; and the node-major blocks of K add few zeros to it."""
     s = default_structure(meshes.tube(length=0.2, n_circ=8, axial_size=0.05), element=element)
     assert (s.matrix_free is not None) == (element == "hex2")
     rng = np.random.default_rng(3)
     u, v = rng.standard_normal(3 * s.n_nodes), rng.standard_normal(3 * s.n_nodes)
     out = np.empty_like(u)
-    B = s.K_blocks
-    block_matvec(B.indptr, B.indices, B.data, u, v, 0.25, out)
+    s.K_blocks.product(u, v, 0.25, out)
     if s.matrix_free is not None:
         s.matrix_free.add_product(u + 0.25 * v, out)
     ref = s.K @ (u + 0.25 * v)
     assert np.abs(out - ref).max() <= 1e-12 * np.abs(ref).max()
-    assert B.nnz <= 1.05 * s.K.nnz   # DOFs node-major: the blocks add few zeros (ties: 1.9 % here)
+    assert s.K_blocks.symmetric and s.K_blocks.n_blocks > 0
+    assert s.K.tobsr(blocksize=(3, 3)).nnz <= 1.05 * s.K.nnz   # few zeros added (ties: 1.9 % here)

@@ -148,8 +148,8 @@ class ExplicitStepping:
     def _update_internal_force(self, dt):
         """f_int = K (u + beta v) + contributors: one matvec of K's 3 x 3 blocks and the
         matrix-free product of the elastic Hex2 regions, into the state's buffer."""
-        B, b = self.K_blocks, self.damping.beta
-        kernels.block_matvec(B.indptr, B.indices, B.data, self.state.u, self.state.v, b, self.state.f_int)
+        b = self.damping.beta
+        self.K_blocks.product(self.state.u, self.state.v, b, self.state.f_int)
         if self.matrix_free is not None:
             x = self.state.u
             if b != 0.0:

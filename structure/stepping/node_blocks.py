@@ -1,0 +1,138 @@
+"""The step's K x from K's 3 x 3 node blocks, with a symmetric K stored as its upper triangle.
+
+K of the stepped regions (elasticity, ties, springs) is symmetric, so only its blocks K_ij with
+j >= i are kept, and row i of the product is
+
+    y_i = sum_{j >= i} K_ij x_j + sum_{j < i} K_ji^T x_j,
+
+each stored block used twice: as it is for its own row, transposed for its column's row (the
+symmetric sparse storage of Saad 2003, "Iterative Methods for Sparse Linear Systems", 2nd ed.,
+sec. 3.4). The step streams about half the blocks from memory: on the [Pernas2020] tube at the
+published resolution (677 270 blocks) the product is memory-bound, so half the data is most of
+the time (measured in ``benchmarks/bench_block_matvec.py --case pernas2020_tube_120ms``).
+
+In parallel, without write races and with the same sums at any thread count: the block rows are
+cut into a fixed number of chunks of about CHUNK_BLOCKS stored blocks each (the number depends on
+K alone). A chunk zeroes and writes its own rows; what its transposed blocks add to the rows of
+later chunks goes into a spill buffer of its own, and the spills are added after the parallel
+pass, serially in chunk order. So every y_i is summed in an order fixed by K. A K that is not
+symmetric (to 1e-12 of its largest entry) keeps all its blocks (``kernels.block_matvec``).
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit, prange
+
+from . import kernels
+
+CHUNK_BLOCKS = 16384          # stored blocks per chunk of the parallel pass (about)
+
+
+class NodeBlocks:
+    """``product(u, v, beta, out)``: out = K (u + beta v), K (3 n x 3 n, scipy sparse) in 3 x 3
+    node blocks; ``n_blocks`` the stored blocks, ``symmetric`` whether only the upper triangle
+    is stored."""
+
+    def __init__(self, K):
+        B = sp.bsr_matrix(K.tocsr(), blocksize=(3, 3))
+        B.sort_indices()
+        scale = abs(K).max() if K.nnz else 0.0
+        self.symmetric = K.nnz == 0 or abs(K - K.T).max() <= 1e-12 * scale
+        if not self.symmetric:
+            self.full = B
+            self.n_blocks = B.nnz // 9
+            return
+        n = B.shape[0] // 3
+        rows = np.repeat(np.arange(n), np.diff(B.indptr))
+        upper = B.indices >= rows
+        r, cols = rows[upper], B.indices[upper].astype(np.int64)
+        self.blocks = np.ascontiguousarray(B.data[upper])
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=n))]).astype(np.int64)
+        self.cols = cols
+        self.n_blocks = len(cols)
+        self.cuts, self.target, self.spill_rows, self.spill_start = _chunks(self.indptr, r, cols)
+        self._spill = np.zeros(3 * len(self.spill_rows))
+
+    def product(self, u, v, beta, out) -> None:
+        """out = K (u + beta v) (flat, 3 n)."""
+        if not self.symmetric:
+            B = self.full
+            kernels.block_matvec(B.indptr, B.indices, B.data, u, v, beta, out)
+            return
+        upper_product((self.indptr, self.cols, self.blocks, self.target),
+                      (self.cuts, self.spill_rows, self.spill_start), u, v, beta, out, self._spill)
+
+
+def _chunks(indptr, rows, cols):
+    """(cuts, target, spill rows, spill start): the chunks' first rows (and the end), for each
+    stored block where its transposed part goes (its column's row j >= 0 inside its own chunk,
+    else -1 - s for slot s of its chunk's spill), the rows of the spill slots and each chunk's
+    first slot."""
+    n = len(indptr) - 1
+    nchunk = max(1, -(-int(indptr[-1]) // CHUNK_BLOCKS))
+    inner = np.searchsorted(indptr, np.linspace(0, indptr[-1], nchunk + 1)[1:-1])
+    cuts = np.unique(np.concatenate([[0], inner.clip(0, n), [n]]))
+    chunk = np.repeat(np.arange(len(cuts) - 1), np.diff(cuts))[rows]
+    spills = cols >= cuts[1:][chunk]
+    target = cols.copy()
+    slot_rows, start = [np.zeros(0, dtype=np.int64)], [0]
+    for c in range(len(cuts) - 1):
+        sel = np.nonzero(spills & (chunk == c))[0]
+        uniq, inv = np.unique(cols[sel], return_inverse=True)
+        target[sel] = -1 - (start[-1] + inv)
+        slot_rows.append(uniq)
+        start.append(start[-1] + len(uniq))
+    return (cuts.astype(np.int64), target, np.concatenate(slot_rows).astype(np.int64),
+            np.array(start, dtype=np.int64))
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def upper_product(upper, chunks, u, v, beta, out, spill):
+    """out = K (u + beta v) from the upper triangle ``upper`` = (indptr, cols, blocks, target)
+    and the chunks ``chunks`` = (cuts, spill rows, spill start) of ``NodeBlocks`` (module
+    docstring); ``spill`` the spill buffer (3 per slot)."""
+    indptr, cols, blocks, target = upper
+    cuts, spill_rows, spill_start = chunks
+    for c in prange(cuts.shape[0] - 1):
+        for k in range(3 * cuts[c], 3 * cuts[c + 1]):
+            out[k] = 0.0
+        for k in range(3 * spill_start[c], 3 * spill_start[c + 1]):
+            spill[k] = 0.0
+        for i in range(cuts[c], cuts[c + 1]):
+            _row(indptr, cols, blocks, target, u, v, beta, out, spill, i)
+    for m in range(spill_rows.shape[0]):
+        j = 3 * spill_rows[m]
+        out[j] += spill[3 * m]; out[j + 1] += spill[3 * m + 1]; out[j + 2] += spill[3 * m + 2]
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _row(indptr, cols, blocks, target, u, v, beta, out, spill, i):
+    """Row i's stored blocks: K_ij x_j into its own sum, K_ij^T x_i into row j (or its spill)."""
+    y0 = u[3 * i] + beta * v[3 * i]
+    y1 = u[3 * i + 1] + beta * v[3 * i + 1]
+    y2 = u[3 * i + 2] + beta * v[3 * i + 2]
+    s0 = s1 = s2 = 0.0
+    for k in range(indptr[i], indptr[i + 1]):
+        j = cols[k]
+        b = blocks[k]
+        x0 = u[3 * j] + beta * v[3 * j]
+        x1 = u[3 * j + 1] + beta * v[3 * j + 1]
+        x2 = u[3 * j + 2] + beta * v[3 * j + 2]
+        s0 += b[0, 0] * x0 + b[0, 1] * x1 + b[0, 2] * x2
+        s1 += b[1, 0] * x0 + b[1, 1] * x1 + b[1, 2] * x2
+        s2 += b[2, 0] * x0 + b[2, 1] * x1 + b[2, 2] * x2
+        if j == i:
+            continue
+        t0 = b[0, 0] * y0 + b[1, 0] * y1 + b[2, 0] * y2
+        t1 = b[0, 1] * y0 + b[1, 1] * y1 + b[2, 1] * y2
+        t2 = b[0, 2] * y0 + b[1, 2] * y1 + b[2, 2] * y2
+        t = target[k]
+        if t >= 0:
+            out[3 * t] += t0; out[3 * t + 1] += t1; out[3 * t + 2] += t2
+        else:
+            m = -3 - 3 * t
+            spill[m] += t0; spill[m + 1] += t1; spill[m + 2] += t2
+    out[3 * i] += s0
+    out[3 * i + 1] += s1
+    out[3 * i + 2] += s2
