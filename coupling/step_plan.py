@@ -26,9 +26,11 @@ import math
 # one bird step: per pair evaluation of the SPH sums (bench_sph_rigid_wall.py: 48-50 M pairs/s)
 BIRD_NS = {"pair": 20.0}
 # one target step: per DOF (the two step kernels), per stored 3 x 3 block of the linear
-# stiffness (bench_block_matvec.py), per quadrature point of a matrix-free elastic region and of
+# stiffness (its upper triangle, each block used twice: bench_block_matvec.py gave the product
+# 1.36x faster than over all the blocks at 4.3 ns each, so 2 x 4.3 / 1.36 = 6 ns a stored
+# block), per quadrature point of a matrix-free elastic region and of
 # a nonlinear region by material (bench_large_deformation.py); "other" for any other model
-TARGET_NS = {"dof": 5.0, "block": 4.3, "matrix_free_point": 42.0, "JohnsonCook": 90.0,
+TARGET_NS = {"dof": 5.0, "block": 6.0, "matrix_free_point": 42.0, "JohnsonCook": 90.0,
              "Prony": 180.0, "MooneyRivlin": 115.0, "PlasticKinematic": 170.0, "other": 400.0}
 
 
