@@ -35,7 +35,7 @@ from numba import njit, prange
 
 from . import column_materials
 from .column_materials import (F_NEW, F_OLD, JM, NQ, PIOLA, PM, ROWS, SIGMA, WORK, column6, column9,
-                               material_points)
+                               material_points, put)
 from .element_loop import chunk_count, first_piola, scatter, step_work, stamp_with_materials
 
 NB = 32                   # elements per block (module docstring: below OpenBLAS's threading size)
@@ -125,15 +125,7 @@ def load_state(S, F, sigma, k0, nq, nc):
             S[(SIGMA + i) * NQ + q] = sigma[k, i]
     for q in range(nc):
         p = first_piola(column9(S, F_OLD, q), column6(S, SIGMA, q))
-        _put_row(S, PIOLA, q, 0, p[0]); _put_row(S, PIOLA, q, 1, p[1]); _put_row(S, PIOLA, q, 2, p[2])
-
-
-@njit(cache=True, inline="always")
-def _put_row(S, row, q, i, r):
-    """Row i of a 3 x 3 (a 3-tuple) into rows row + 3 i .. row + 3 i + 2 at point q."""
-    S[(row + 3 * i) * NQ + q] = r[0]
-    S[(row + 3 * i + 1) * NQ + q] = r[1]
-    S[(row + 3 * i + 2) * NQ + q] = r[2]
+        put(S, PIOLA, q, p[0]); put(S, PIOLA + 3, q, p[1]); put(S, PIOLA + 6, q, p[2])
 
 
 @njit(cache=True, error_model="numpy")
