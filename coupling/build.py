@@ -44,10 +44,15 @@ def build_target(cfg: CaseConfig) -> Target:
         except ValueError as exc:
             raise ValueError(f"target.materials.{r}: {exc}") from None
     mats = default_materials(mesh, {r: m for r, m in chosen.items() if isinstance(m, str)}, skip=given) | given
-    for r in t.thin_layers:
-        if r not in mesh.regions:
-            raise ValueError(f"target.thin_layers: region {r!r} is not in mesh '{t.mesh}', expected one of "
-                             f"{sorted(mesh.regions)}")
+    for name in ("thin_layers", "small_strain"):
+        for r in getattr(t, name):
+            if r not in mesh.regions:
+                raise ValueError(f"target.{name}: region {r!r} is not in mesh '{t.mesh}', expected one of "
+                                 f"{sorted(mesh.regions)}")
+    for r in t.small_strain:
+        if not isinstance(mats[r], structure.Prony):
+            raise ValueError(f"target.small_strain: region {r!r} has material {type(mats[r]).__name__}, expected "
+                             "a prony model (the small-strain path is the linear viscoelastic one)")
     fixed = [Fixed(f) if isinstance(f, str) else Fixed(f["group"], f.get("components", "xyz")) for f in t.fixed]
     held, clamp = clamp_supports(t.clamp, mesh)
     fixed += held
@@ -63,7 +68,7 @@ def build_target(cfg: CaseConfig) -> Target:
     s, nonlinear = structure.build(mesh, mats, fixed=fixed, springs=springs,
                                    ties=default_ties(mesh, t.joint_stiffness or JOINT_STIFFNESS_RIGID),
                                    damping=Rayleigh(t.rayleigh_alpha, t.rayleigh_beta),
-                                   thin_layers=t.thin_layers)
+                                   thin_layers=t.thin_layers, small_strain=t.small_strain)
     if clamp is not None:
         s.add_contributor(clamp(s))
     if t.mass_scaling > 0:

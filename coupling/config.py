@@ -92,7 +92,9 @@ class TargetConfig:
     ``mass_scaling_region`` (default: all). ``clamp`` {kind = "built_in" | "pinned_holes" |
     "friction", ...}: how a plate bolted between frames is held (``coupling/clamps.py``).
     ``thin_layers``: regions meshed with one Hex2 element through their thickness that take the
-    3 x 3 x 2 thin-layer rule instead of 3 x 3 x 3 (``structure/discretisation/thin_layer_rule.py``)."""
+    3 x 3 x 2 thin-layer rule instead of 3 x 3 x 3 (``structure/discretisation/thin_layer_rule.py``).
+    ``small_strain``: Prony regions stepped at small strain through two linear operators
+    (``structure/discretisation/linear_viscoelastic.py``) instead of the large-deformation pass."""
     kind: str = "rigid_wall"
     size: float = 0.5
     segment: float = 0.01
@@ -119,6 +121,7 @@ class TargetConfig:
     mass_scaling_columns: str = "flat"
     clamp: dict = field(default_factory=dict)
     thin_layers: list = field(default_factory=list)
+    small_strain: list = field(default_factory=list)
 
     def __post_init__(self):
         require("target.kind", self.kind in ("rigid_wall", "structure"), self.kind, "",
@@ -153,9 +156,10 @@ class TargetConfig:
                     ok = isinstance(spec, dict) and set(spec) == {key, "direction"}
                     require(f"target.{table}.{col}", ok, spec, "", f"a table with {key} and direction = [x, y, z]")
                     check_direction(f"target.{table}.{col}.direction", spec["direction"])
-            require("target.thin_layers", isinstance(self.thin_layers, list)
-                    and all(isinstance(r, str) for r in self.thin_layers), self.thin_layers, "",
-                    "a list of region names")
+            for name in ("thin_layers", "small_strain"):
+                v = getattr(self, name)
+                require(f"target.{name}", isinstance(v, list) and all(isinstance(r, str) for r in v), v, "",
+                        "a list of region names")
             check_direction("target.springback_direction", self.springback_direction)
             check_direction("target.mass_scaling_axis", self.mass_scaling_axis)
             for name, spec in self.fields.items():

@@ -43,6 +43,11 @@ def contact_faces(quads, element):
     return faces
 
 
+# the largest |grad u| of a small-strain region (``target.small_strain``) the run accepts without a
+# warning: the strain it neglects, (grad u)^T grad u / 2, is then at most a tenth of |grad u|
+SMALL_STRAIN_LIMIT = 0.2
+
+
 class StructureTarget:
     """``structure``: a ``structure.Structure``; ``face``: its impact surface group;
     ``gauges``, ``probes``: {column: (point or gauge name, direction)}; ``reactions``:
@@ -96,9 +101,12 @@ class StructureTarget:
                 s.reaction(g)                                   # a missing group fails here
         self._bolts = [s.surface_nodes(g) for g in bolts]
         self._gauge_forces = dict(gauge_forces or {})
+        self._small_strain = {f"small_strain_gradient_{c.region}": c for c in s.contributors
+                              if hasattr(c, "max_gradient")}
+        self.small_strain_peaks = dict.fromkeys(self._small_strain, 0.0)
         self.columns = (list(self._gauges) + list(self._gauge_forces) + list(self._probes)
                         + list(self._reactions) + (["bolt_shear_elongation_max_m"] if self._bolts else [])
-                        + (["eroded_energy_J"] if self.erosion is not None else []))
+                        + (["eroded_energy_J"] if self.erosion is not None else []) + list(self._small_strain))
         self._f = np.zeros((s.n_nodes, 3))
 
     def _groups(self, names):
@@ -208,12 +216,25 @@ class StructureTarget:
         and energy [J] (kinetic + internal) of the eroded elements."""
         added = self.structure.added_mass
         out = dict(added_mass_kg=added) if added > 0 else {}
+        out |= self._small_strain_figures()
         e = self.erosion
         if e is None:
             return out
         return out | dict(punctured=bool(e.eroded), first_erosion_s=self.first_erosion_s,
                           eroded_elements=len(e.eroded), eroded_mass_kg=float(e.eroded_mass),
                           eroded_energy_J=float(e.removed_energy))
+
+    def _small_strain_figures(self) -> dict:
+        """The largest |grad u| each small-strain region reached (``linear_viscoelastic``), with a
+        one-line warning for one above SMALL_STRAIN_LIMIT."""
+        out = {}
+        for k, g in self.small_strain_peaks.items():
+            out[f"{k}_max"] = g
+            if g > SMALL_STRAIN_LIMIT:
+                print(f"warning: target.small_strain: {k[len('small_strain_gradient_'):]} reached |grad u| = "
+                      f"{g:.3g}, above {SMALL_STRAIN_LIMIT} (the small-strain model neglects up to "
+                      f"{g * g / 2:.2g} of strain there); run it large-deformation")
+        return out
 
     def vtk(self):
         """(points, cells, point data) of the structure's mesh for ParaView: the hexahedra's corner
@@ -244,4 +265,7 @@ class StructureTarget:
             out["bolt_shear_elongation_max_m"] = float(max(slip))
         if self.erosion is not None:         # kinetic + internal energy the removed elements took
             out["eroded_energy_J"] = self.erosion.removed_energy
+        for k, c in self._small_strain.items():   # the small-strain regions' |grad u| (their criterion)
+            out[k] = c.max_gradient()
+            self.small_strain_peaks[k] = max(self.small_strain_peaks[k], out[k])
         return out

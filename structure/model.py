@@ -27,6 +27,7 @@ from .analysis.readout import Readouts
 from .boundary.conditions import Rayleigh, spring_matrix, tie_matrix, tributary_area
 from .discretisation.assembly import Discretization
 from .discretisation.large_deformation import LargeDeformation, hypoelastic
+from .discretisation.linear_viscoelastic import LinearViscoelastic
 from .discretisation.matrix_free import MatrixFreeElastic
 from .discretisation.surfaces import SurfaceGroups
 from .materials.linear_elastic import ElasticMaterial, get_material
@@ -152,12 +153,16 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         """What one step works through: ``dof`` (3 n_nodes), ``block`` (stored 3 x 3 blocks of
         the stepped K), ``matrix_free_point`` (quadrature points of the matrix-free elastic
         regions) and, per nonlinear contributor, its live and dead quadrature points under its
-        material's class name (e.g. ``JohnsonCook``)."""
+        material's class name (e.g. ``JohnsonCook``), or a contributor's own ``step_counts()``
+        (the small-strain Prony region: its two products' points and ``branch_dof``)."""
         counts = {"dof": 3 * self.n_nodes, "block": self.K_blocks.n_blocks}
         if self.matrix_free is not None:
             counts["matrix_free_point"] = self.matrix_free.points()
         for c in self.contributors:
-            if hasattr(c, "material") and hasattr(c, "n_qp"):
+            if hasattr(c, "step_counts"):
+                for key, n in c.step_counts().items():
+                    counts[key] = counts.get(key, 0) + n
+            elif hasattr(c, "material") and hasattr(c, "n_qp"):
                 key = type(c.material).__name__
                 counts[key] = counts.get(key, 0) + c.n_elements * c.n_qp
         return counts
@@ -229,27 +234,34 @@ class Structure(SurfaceGroups, ExplicitStepping, MassEnergyAccount, Readouts):
         return "\n".join(lines)
 
 
-def build(mesh, materials: dict, nonlinear=None, **structure_kw):
+def build(mesh, materials: dict, nonlinear=None, small_strain=(), **structure_kw):
     """A ``Structure`` whose nonlinear regions get a ``LargeDeformation`` contributor.
 
     materials: region -> ElasticMaterial / library name / material model. ``nonlinear``: the
     regions to run large-deformation (default: those whose material is not an
     ``ElasticMaterial``; an ElasticMaterial listed here runs as ``hypoelastic``). Those
-    regions are mass-only in the Structure (no linear K). Returns (structure, {region:
-    contributor}). With no linear stiffness left, ``Structure.stable_dt`` takes the
-    contributors' steps alone."""
+    regions are mass-only in the Structure (no linear K). ``small_strain``: Prony regions that
+    run the small-strain ``LinearViscoelastic`` contributor instead
+    (``discretisation.linear_viscoelastic``: two linear operators, valid while |grad u| << 1).
+    Returns (structure, {region: contributor}). With no linear stiffness left,
+    ``Structure.stable_dt`` takes the contributors' steps alone."""
     mats = {r: get_material(m) for r, m in materials.items()}
     if nonlinear is None:
         nonlinear = [r for r, m in mats.items() if not isinstance(m, ElasticMaterial)]
+    for r in small_strain:
+        if r not in mats:
+            raise ValueError(f"structure.small_strain: region '{r}' has no material, expected one "
+                             f"of {sorted(mats)}")
     models = {}
-    for r in nonlinear:
+    for r in list(nonlinear) + [r for r in small_strain if r not in nonlinear]:
         if r not in mats:
             raise ValueError(f"large_deformation.nonlinear: region '{r}' has no material, "
                              f"expected one of {sorted(mats)}")
         models[r] = hypoelastic(mats[r]) if isinstance(mats[r], ElasticMaterial) else mats[r]
         mats[r] = models[r]
     s = Structure(mesh, mats, **structure_kw)
-    contribs = {r: LargeDeformation(s, r, m) for r, m in models.items()}
+    contribs = {r: (LinearViscoelastic(s, r, m) if r in small_strain else LargeDeformation(s, r, m))
+                for r, m in models.items()}
     for c in contribs.values():
         s.add_contributor(c)
     return s, contribs

@@ -149,6 +149,8 @@ def test_particle_lost_to_infinity_stops_the_solver():
      "target.materials.nope: mesh group 'nope': not a volume"),
     (["target.thin_layers=['tpu']"], "target.thin_layers: region 'tpu' is not in mesh 'bolted_plate', expected one of ['plate']"),
     (["target.thin_layers='plate'"], "target.thin_layers = 'plate': expected a list of region names"),
+    (["target.small_strain=['tpu']"], "target.small_strain: region 'tpu' is not in mesh 'bolted_plate', expected one of ['plate']"),
+    (["target.small_strain=['plate']"], "target.small_strain: region 'plate' has material JohnsonCook, expected a prony model"),
     (["target.clamp.kind='glued'"], "target.clamp.kind = 'glued': expected 'built_in' or 'pinned_holes' or 'friction'"),
     (["target.clamp.friction_coefficient=-0.3"], "target.clamp.friction_coefficient = -0.3 -: expected a positive"),
     (["target.clamp.bolt_torque=0"], "target.clamp.bolt_torque = 0 N m: expected a positive tightening torque"),

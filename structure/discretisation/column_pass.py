@@ -98,15 +98,16 @@ def gather(U, u, conn, e0, nb):
 
 
 @njit(cache=True, error_model="numpy")
-def deformation(S, Hb, r, Ms, e, identity):
+def deformation(S, Hb, r, Ms, e, identity, row=F_NEW):
     """F = identity I + H M at the element's points (1: the deformation gradient, 0: the
-    displacement gradient), from its gradient rows Hb[3 r + i, k nc + q]."""
+    displacement gradient) into the 9 scratch rows from ``row``, from its gradient rows
+    Hb[3 r + i, k nc + q]."""
     nc = Ms.shape[2]
     for i in range(3):
         for j in range(3):
             d = identity if i == j else 0.0
             for q in range(nc):
-                S[(F_NEW + 3 * i + j) * NQ + q] = d + (Hb[3 * r + i, q] * Ms[e, j, q]
+                S[(row + 3 * i + j) * NQ + q] = d + (Hb[3 * r + i, q] * Ms[e, j, q]
                                                        + Hb[3 * r + i, nc + q] * Ms[e, 3 + j, q]
                                                        + Hb[3 * r + i, 2 * nc + q] * Ms[e, 6 + j, q])
 
@@ -165,20 +166,42 @@ def _piola_row(S, q, wq, i, r0, r1, r2, m):
     S[(PM + 3 * i + 2) * NQ + q] = wq * (r0 * m[6] + r1 * m[7] + r2 * m[8])
 
 
+@njit(cache=True, inline="always")
+def _small_strain_stress(g, lam, mu):
+    """(s00, s11, s22, s01, s02, s12) = lam tr(eps) I + 2 mu eps of eps = sym(g), g row-major."""
+    t = lam * (g[0] + g[4] + g[8])
+    return (t + 2.0 * mu * g[0], t + 2.0 * mu * g[4], t + 2.0 * mu * g[8],
+            mu * (g[1] + g[3]), mu * (g[2] + g[6]), mu * (g[5] + g[7]))
+
+
+@njit(cache=True, inline="always")
+def _stress_rows(S, Ms, w, e, q, s):
+    """Pm = w sigma M^T of point q from sigma = (s00, s11, s22, s01, s02, s12)."""
+    m = (Ms[e, 0, q], Ms[e, 1, q], Ms[e, 2, q], Ms[e, 3, q], Ms[e, 4, q], Ms[e, 5, q],
+         Ms[e, 6, q], Ms[e, 7, q], Ms[e, 8, q])
+    wq = w[e, q]
+    _piola_row(S, q, wq, 0, s[0], s[3], s[4], m)
+    _piola_row(S, q, wq, 1, s[3], s[1], s[5], m)
+    _piola_row(S, q, wq, 2, s[4], s[5], s[2], m)
+
+
 @njit(cache=True, error_model="numpy")
 def hooke(S, Ms, w, e, lam, mu):
     """Small strain at the element's points, from the displacement gradient in the F_NEW rows:
     sigma = lam tr(eps) I + 2 mu eps, eps = sym(grad u), and Pm = w sigma M^T."""
     for q in range(Ms.shape[2]):
-        g = column9(S, F_NEW, q)
-        t = lam * (g[0] + g[4] + g[8])
-        s01 = mu * (g[1] + g[3]); s02 = mu * (g[2] + g[6]); s12 = mu * (g[5] + g[7])
-        m = (Ms[e, 0, q], Ms[e, 1, q], Ms[e, 2, q], Ms[e, 3, q], Ms[e, 4, q], Ms[e, 5, q],
-             Ms[e, 6, q], Ms[e, 7, q], Ms[e, 8, q])
-        wq = w[e, q]
-        _piola_row(S, q, wq, 0, t + 2.0 * mu * g[0], s01, s02, m)
-        _piola_row(S, q, wq, 1, s01, t + 2.0 * mu * g[4], s12, m)
-        _piola_row(S, q, wq, 2, s02, s12, t + 2.0 * mu * g[8], m)
+        _stress_rows(S, Ms, w, e, q, _small_strain_stress(column9(S, F_NEW, q), lam, mu))
+
+
+@njit(cache=True, error_model="numpy")
+def hooke_pair(S, Ms, w, e, moduli):
+    """``hooke`` of two gradients, the F_NEW rows with (lam_a, mu_a) and the F_OLD rows with
+    (lam_b, mu_b) of ``moduli``: the stresses summed."""
+    for q in range(Ms.shape[2]):
+        a = _small_strain_stress(column9(S, F_NEW, q), moduli[0], moduli[1])
+        b = _small_strain_stress(column9(S, F_OLD, q), moduli[2], moduli[3])
+        _stress_rows(S, Ms, w, e, q, (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3],
+                                      a[4] + b[4], a[5] + b[5]))
 
 
 @njit(cache=True, error_model="numpy")
@@ -263,6 +286,26 @@ def elastic_forces(elements, lame, x, fe, nchunk):
         for blk in range(ch, (conn.shape[0] + NB - 1) // NB, nchunk):
             e0, nb = block_gradients(U, Hb, x, conn, Gm, blk)
             hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb)
+            block_forces(Pb, GmT, fe, e0, nb)
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def elastic_pair_forces(elements, moduli, x, y, fe, nchunk):
+    """The element forces K_a x + K_b y of two small-strain operators on the same elements,
+    ``moduli`` = (lam_a, mu_a, lam_b, mu_b), in one pass: both gradients, one stress, one force
+    product (``linear_viscoelastic``'s bulk and deviatoric operators)."""
+    conn, Gm, GmT, Ms, w, nq = elements
+    for ch in prange(nchunk):
+        U, Hb, Pb, S = _scratch(conn.shape[1], nq, Ms.shape[2])
+        Hy = np.zeros_like(Hb)
+        for blk in range(ch, (conn.shape[0] + NB - 1) // NB, nchunk):
+            e0, nb = block_gradients(U, Hy, y, conn, Gm, blk)
+            block_gradients(U, Hb, x, conn, Gm, blk)
+            for e in range(e0, e0 + nb):
+                deformation(S, Hb, e - e0, Ms, e, 0.0)
+                deformation(S, Hy, e - e0, Ms, e, 0.0, F_OLD)
+                hooke_pair(S, Ms, w, e, moduli)
+                to_block(S, Pb, e - e0)
             block_forces(Pb, GmT, fe, e0, nb)
 
 

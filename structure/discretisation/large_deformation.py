@@ -280,25 +280,15 @@ class LargeDeformation:
         """Small-strain stiffness of the region at the reference state (the material's initial
         G and K), global (3 n_nodes square) CSR, cached."""
         if self._K0 is None:
-            G, K = initial_moduli(self.material)
-            E = 9.0 * K * G / (3.0 * K + G)
-            nu = (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
-            self._lin = mat = ElasticMaterial(E, nu, float(self.material.rho), "linearised")
-            self._K0 = self.structure.disc.stiffness(self.elements, mat).tocsr()
+            self._lin = linearised_material(self.material)
+            self._K0 = self.structure.disc.stiffness(self.elements, self._lin).tocsr()
         return self._K0
 
     def reference_stable_dt(self) -> float:
         """2 / omega_max of the region linearised at the reference state [s] (cached)."""
         if self._dt0 is None:
-            Kr = self.linearised_stiffness()
-            m = np.repeat(self.structure.disc.lumped_mass(self.elements, self._lin.rho), 3)
-            used = m > 0
-            s = np.zeros_like(m)
-            s[used] = 1.0 / np.sqrt(m[used])
-            A = (Kr.multiply(s[:, None]).multiply(s[None, :])).tocsr()
-            lam = eigsh(A, k=1, which="LA", tol=1e-4, return_eigenvectors=False,
-                        v0=np.random.default_rng(0).random(A.shape[0]) * used)[0]
-            self._dt0 = 2.0 / math.sqrt(lam)
+            self._dt0 = region_stable_dt(self.structure.disc, self.elements,
+                                         self.linearised_stiffness(), self._lin.rho)
         return self._dt0
 
     def stretch_factor(self) -> float:
@@ -314,6 +304,28 @@ class LargeDeformation:
         if not self.alive.any():
             return math.inf
         return self.reference_stable_dt() * self.stretch_factor()
+
+
+def linearised_material(material) -> ElasticMaterial:
+    """The small-strain elastic material with a model's initial shear and bulk moduli
+    (``initial_moduli``) and its density."""
+    G, K = initial_moduli(material)
+    E = 9.0 * K * G / (3.0 * K + G)
+    nu = (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
+    return ElasticMaterial(E, nu, float(material.rho), "linearised")
+
+
+def region_stable_dt(disc, elements, K_region, rho: float) -> float:
+    """2 / omega_max [s] of a region's own stiffness ``K_region`` (global DOFs, CSR) on its own
+    row-sum lumped mass of density ``rho`` (Lanczos on M_r^-1/2 K_r M_r^-1/2)."""
+    m = np.repeat(disc.lumped_mass(elements, rho), 3)
+    used = m > 0
+    s = np.zeros_like(m)
+    s[used] = 1.0 / np.sqrt(m[used])
+    A = (K_region.multiply(s[:, None]).multiply(s[None, :])).tocsr()
+    lam = eigsh(A, k=1, which="LA", tol=1e-4, return_eigenvectors=False,
+                v0=np.random.default_rng(0).random(A.shape[0]) * used)[0]
+    return 2.0 / math.sqrt(lam)
 
 
 def hypoelastic(material: ElasticMaterial):

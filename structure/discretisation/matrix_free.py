@@ -11,7 +11,9 @@ and the serial ``element_loop.scatter``. A 27-node element's 81 x 81 stiffness i
 numbers; its matrix-free product reads its 81 displacements and its points' inverse Jacobians,
 so the step no longer streams K's blocks from memory (measured on the [Zhou2019] laminate's
 glass in benchmarks/bench_block_matvec.py). The assembled K of every region stays for the
-stable step, the energy account and the analyses. Units: SI.
+stable step, the energy account and the analyses. ``MatrixFreeElastic.with_moduli`` takes any
+(lam, mu) per element, e.g. the bulk (K, 0) and unit deviatoric (-2/3, 1) operators of
+``linear_viscoelastic``. Units: SI.
 """
 from __future__ import annotations
 
@@ -28,11 +30,21 @@ class MatrixFreeElastic:
     are taken in groups that share a quadrature rule (``Discretization.rule_groups``)."""
 
     def __init__(self, disc, mesh, regions: dict):
-        self.regions = list(regions)
-        parts = [np.asarray(mesh.region(r)) for r in self.regions]
+        parts = [np.asarray(mesh.region(r)) for r in regions]
         lame = np.concatenate([np.tile(lame_parameters(m.E, m.nu), (len(el), 1))
                                for m, el in zip(regions.values(), parts)])
-        elements = np.concatenate(parts)
+        self._set_up(disc, np.concatenate(parts), lame, list(regions))
+
+    @classmethod
+    def with_moduli(cls, disc, elements, lame, name: str) -> "MatrixFreeElastic":
+        """The product of the elements ``elements`` with the Lame parameters ``lame`` (nel, 2)
+        = (lam, mu) [Pa] per element (any pair, not only a material's), named ``name``."""
+        self = cls.__new__(cls)
+        self._set_up(disc, np.asarray(elements), np.asarray(lame, dtype=np.float64), [name])
+        return self
+
+    def _set_up(self, disc, elements, lame, names):
+        self.regions = names
         self.groups = [self._group(disc, elements[g], lame[g]) for g in disc.rule_groups(elements)]
 
     @staticmethod
@@ -54,4 +66,11 @@ class MatrixFreeElastic:
         """f += K_regions x (x, f flat over the 3 n_nodes DOFs)."""
         for data, lame, alive, fe in self.groups:
             column_pass.elastic_forces(data, lame, x, fe, chunk_count(len(alive)))
+            scatter(data[0], fe, alive, f)
+
+    def add_pair_product(self, x, y, moduli, f) -> None:
+        """f += K_a x + K_b y, two operators of these elements with the uniform Lame parameters
+        ``moduli`` = (lam_a, mu_a, lam_b, mu_b) [Pa], in one pass (``elastic_pair_forces``)."""
+        for data, _, alive, fe in self.groups:
+            column_pass.elastic_pair_forces(data, moduli, x, y, fe, chunk_count(len(alive)))
             scatter(data[0], fe, alive, f)
