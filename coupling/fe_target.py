@@ -167,7 +167,7 @@ class StructureTarget:
 
     def received_work(self):
         """Work of the contact (external) forces on the structure [J], as its step accounts it."""
-        return self.structure.energies()["external_work_J"]
+        return self.structure.external_work()
 
     def energies(self):
         e = self.structure.energies()  # internal_J stored; dissipated_J damping, plastic, viscous, eroded

@@ -62,19 +62,34 @@ def branch_factors(params, dt):
 
 
 @njit(parallel=True, cache=True)
-def advance_branches(z, a, c, u, u_old, dofs, g_inf, y):
-    """z[k, i] <- a_i z[k, i] + c_i (u - u_old)[dofs[k]] for the region's DOFs k (z (m, N)), and
-    y[dofs[k]] = G_inf u + sum_i z[k, i], the field K_dev multiplies; u_old <- u on the region."""
+def advance_branches(z, a, c, u, u_old, du, dofs, g_inf, y, f):
+    """z[k, i] <- a_i z[k, i] + c_i du_k, du_k = (u - u_old)[dofs[k]], for the region's DOFs k
+    (z (m, N)); y[dofs[k]] = G_inf u + sum_i z[k, i], the field K_dev multiplies; u_old <- u
+    and f <- 0 on the region (the forces' buffer)."""
     for k in prange(dofs.shape[0]):
         d = dofs[k]
-        du = u[d] - u_old[k]
+        du[k] = u[d] - u_old[k]
         s = 0.0
         for i in range(z.shape[1]):
-            zi = a[i] * z[k, i] + c[i] * du
+            zi = a[i] * z[k, i] + c[i] * du[k]
             z[k, i] = zi
             s += zi
         y[d] = g_inf * u[d] + s
         u_old[k] = u[d]
+        f[d] = 0.0
+
+
+@njit(cache=True)
+def add_region_forces(f, dofs, f_old, du, f_int):
+    """f_int += the region's forces f (on its DOFs); returns their work over the step by the
+    trapezoidal rule, (f_old + f).du / 2, and keeps f in f_old."""
+    w = 0.0
+    for k in range(dofs.shape[0]):
+        fk = f[dofs[k]]
+        w += (f_old[k] + fk) * du[k]
+        f_old[k] = fk
+        f_int[dofs[k]] += fk
+    return 0.5 * w
 
 
 def gradient_norm_max(elements, u) -> float:
@@ -115,31 +130,23 @@ class LinearViscoelastic:
         self.dofs = (3 * nodes[:, None] + np.arange(3)).ravel()
         m = len(self.dofs)
         self.z = np.zeros((m, material.n_terms))
-        self.u_old, self.f_old = np.zeros(m), np.zeros(m)
+        self.u_old, self.f_old, self._du = np.zeros(m), np.zeros(m), np.zeros(m)
         self.work = 0.0
         self._y = np.zeros(3 * structure.n_nodes)     # G_inf u + sum z_i on the region
         self._f = np.zeros(3 * structure.n_nodes)     # the region's forces
         self._lin = linearised_material(material)
-        self._K0 = self._dt0 = None
+        self._K0 = self._dt0 = self._stored = None
 
     # -- ForceContributor ---------------------------------------------------------------
     def add_force(self, u, v, dt, f_int) -> None:
         """Advance the branches to displacement u (flat) over dt, add the region's nodal forces
         into f_int and book their work (trapezoidal rule)."""
-        du = u[self.dofs] - self.u_old
         a, c = branch_factors(self.params, float(dt))
-        advance_branches(self.z, a, c, u, self.u_old, self.dofs, self.material.G0 * self.material.g_inf,
-                         self._y)
-        f = self._forces(u, self._y)
-        self.work += 0.5 * float((self.f_old + f) @ du)
-        self.f_old = f
-        f_int[self.dofs] += f
-
-    def _forces(self, u, y) -> np.ndarray:
-        """K_vol u + K_dev y on the region's DOFs."""
-        self._f[self.dofs] = 0.0
-        self.bulk.add_pair_product(u, y, self._moduli, self._f)
-        return self._f[self.dofs]
+        advance_branches(self.z, a, c, u, self.u_old, self._du, self.dofs,
+                         self.material.G0 * self.material.g_inf, self._y, self._f)
+        self.bulk.add_pair_product(u, self._y, self._moduli, self._f)
+        self.work += add_region_forces(self._f, self.dofs, self.f_old, self._du, f_int)
+        self._stored = None
 
     def energy(self) -> float:
         """Work done on the region [J]: stored + dissipated."""
@@ -147,15 +154,22 @@ class LinearViscoelastic:
 
     def stored_energy(self) -> float:
         """Elastic energy of the equilibrium spring and the branches at the last displacement
-        the region was given [J] (module docstring)."""
+        the region was given [J] (module docstring; 2 + N products, kept until the next step)."""
+        if self._stored is None:
+            self._stored = self._stored_now()
+        return self._stored
+
+    def _stored_now(self) -> float:
         x = np.zeros(3 * self.structure.n_nodes)
         x[self.dofs] = self.u_old
-        e = 0.5 * float(self.u_old @ self._product(self.bulk, x))
-        e += 0.5 * self.material.G0 * self.material.g_inf * float(self.u_old @ self._product(self.deviatoric, x))
+        f = np.zeros_like(x)
+        G0 = self.material.G0
+        self.bulk.add_pair_product(x, G0 * self.material.g_inf * x, self._moduli, f)
+        e = 0.5 * float(self.u_old @ f[self.dofs])
         for i, g in enumerate(self.material.g):
             if g > 0.0:
                 x[self.dofs] = self.z[:, i]
-                e += float(self.z[:, i] @ self._product(self.deviatoric, x)) / (2.0 * self.material.G0 * g)
+                e += float(self.z[:, i] @ self._product(self.deviatoric, x)) / (2.0 * G0 * g)
         return e
 
     def dissipation(self) -> float:

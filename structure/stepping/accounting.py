@@ -135,6 +135,11 @@ class MassEnergyAccount:
     def _stored_K(self, u) -> float:
         return 0.5 * float(u @ (self.K @ u))
 
+    def external_work(self) -> float:
+        """Work of the external forces [J] (``energies()["external_work_J"]``, without the rest
+        of the account)."""
+        return float(self.work[EXTERNAL_WORK])
+
     def energies(self) -> dict:
         """Energy account [J] (module docstring): kinetic_J, internal_J (stored),
         dissipated_J, external_work_J, internal_work_J, damping_work_J (mass damping), and the
@@ -150,7 +155,7 @@ class MassEnergyAccount:
         wd = float(self.work[DAMPING_WORK])
         return {"kinetic_J": ke, "internal_J": stored,
                 "dissipated_J": wd + beta + diss + self.removed_kinetic + losses,
-                "external_work_J": float(self.work[EXTERNAL_WORK]),
+                "external_work_J": self.external_work(),
                 "internal_work_J": float(self.work[INTERNAL_WORK]),
                 "damping_work_J": wd, "stiffness_damping_work_J": beta,
                 "contributor_dissipation_J": diss, "removed_kinetic_J": self.removed_kinetic,
