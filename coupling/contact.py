@@ -159,24 +159,25 @@ def _face_grid(nodes, tris, lo, cs, shape, pad):
 def _nearest(p, nodes, geo, cells, c, g_lo, g_hi, i, hit):
     """The triangle nearest to p (a tuple of 3) among those of cell c (``cells`` = the grid's CSR
     start and items) with a plane gap in (g_lo, g_hi) (its index, or -1); ``geo`` = the triangles,
-    their normals, centres and bounding radii; ``hit`` = (weights, gap): the barycentric weights of
+    their normals and records (``_face_geometry``: normal, first vertex, centre, bounding radius);
+    ``hit`` = (weights, gap): the barycentric weights of
     the closest point go to weights[i], its plane gap to gap[i]."""
     p0, p1, p2 = p
-    tris, normals, centres, radii = geo
+    tris, normals, rec = geo
     start, items = cells
     weights, gap = hit
     best, bt = max(g_lo * g_lo, g_hi * g_hi), -1
     for k in range(start[c], start[c + 1]):
         t = items[k]
-        na, nb, nc = tris[t, 0], tris[t, 1], tris[t, 2]
         # the plane gap bounds the distance from below: reject on it, then on the bounding sphere
-        g = ((p0 - nodes[na, 0]) * normals[t, 0] + (p1 - nodes[na, 1]) * normals[t, 1]
-             + (p2 - nodes[na, 2]) * normals[t, 2])
+        # (both from the triangle's record, one row: the tests read nothing else)
+        g = (p0 - rec[t, 3]) * rec[t, 0] + (p1 - rec[t, 4]) * rec[t, 1] + (p2 - rec[t, 5]) * rec[t, 2]
         if g >= g_hi or g <= g_lo:
             continue
-        dc = math.sqrt((p0 - centres[t, 0]) ** 2 + (p1 - centres[t, 1]) ** 2 + (p2 - centres[t, 2]) ** 2)
-        if dc - radii[t] > 0.0 and (dc - radii[t]) ** 2 >= best:
+        dc = math.sqrt((p0 - rec[t, 6]) ** 2 + (p1 - rec[t, 7]) ** 2 + (p2 - rec[t, 8]) ** 2)
+        if dc - rec[t, 9] > 0.0 and (dc - rec[t, 9]) ** 2 >= best:
             continue
+        na, nb, nc = tris[t, 0], tris[t, 1], tris[t, 2]
         la, lb, lc = _closest_on_triangle(p, (nodes[na, 0], nodes[na, 1], nodes[na, 2]),
                                           (nodes[nb, 0], nodes[nb, 1], nodes[nb, 2]),
                                           (nodes[nc, 0], nodes[nc, 1], nodes[nc, 2]))
@@ -226,7 +227,7 @@ def _particle_contact(particles, surface, geo, topo, fmap, grid, params, out):
     functions, node forces."""
     px, pv, stiff, mass = particles
     nodes, nv = surface
-    tris, normals, centres, radii = geo
+    tris, normals, rec = geo
     tface, fnodes, tuv = fmap
     lo, cs, shape, start, items = grid
     zeta, d0, depth = params[ZETA], params[D0], params[DEPTH]
@@ -279,8 +280,9 @@ def _particle_contact(particles, surface, geo, topo, fmap, grid, params, out):
 
 
 @njit(cache=True)
-def _face_geometry(nodes, tris, tedge, normals, area, centres, radii, enormal, vnormal):
-    """Unit normals (right-hand rule), areas, centroids and bounding radii of the triangles, and
+def _face_geometry(nodes, tris, tedge, normals, area, rec, enormal, vnormal):
+    """Unit normals (right-hand rule) and areas of the triangles, their records for the nearest
+    search (rec[t] = normal, first vertex, centroid, bounding radius: 10 numbers in one row), and
     the pseudo-normals (Baerentzen & Aanaes 2005) of the edges (sum of their faces' normals) and
     vertices (angle-weighted), unnormalised: only their sign test is used. Returns the number of
     degenerate (zero-area) triangles. One pass over scalars (no array temporaries: an
@@ -301,8 +303,9 @@ def _face_geometry(nodes, tris, tedge, normals, area, centres, radii, enormal, v
         normals[t, 0], normals[t, 1], normals[t, 2] = n0, n1, n2
         area[t] = 0.5 * a2
         cx, cy, cz = (x0 + x1 + x2) / 3.0, (y0 + y1 + y2) / 3.0, (z0 + z1 + z2) / 3.0
-        centres[t, 0], centres[t, 1], centres[t, 2] = cx, cy, cz
-        radii[t] = math.sqrt(max((x0 - cx) ** 2 + (y0 - cy) ** 2 + (z0 - cz) ** 2,
+        rec[t, 0], rec[t, 1], rec[t, 2], rec[t, 3], rec[t, 4], rec[t, 5] = n0, n1, n2, x0, y0, z0
+        rec[t, 6], rec[t, 7], rec[t, 8] = cx, cy, cz
+        rec[t, 9] = math.sqrt(max((x0 - cx) ** 2 + (y0 - cy) ** 2 + (z0 - cz) ** 2,
                                  (x1 - cx) ** 2 + (y1 - cy) ** 2 + (z1 - cz) ** 2,
                                  (x2 - cx) ** 2 + (y2 - cy) ** 2 + (z2 - cz) ** 2))
         # the corner angles, atan2(|u x v|, u.v) with |u x v| = a2 at every corner
@@ -348,7 +351,7 @@ class ContactSurface:
         self.tedge, self.erim, self.vrim = _edges(self.tris, n_nodes)
         self.enormal, self.vnormal = np.empty((len(self.erim), 3)), np.empty((n_nodes, 3))
         self.normals, self.area = np.empty((nt, 3)), np.empty(nt)
-        self.centres, self.radii = np.empty((nt, 3)), np.empty(nt)
+        self.records = np.empty((nt, 10))      # normal, first vertex, centre, radius (_face_geometry)
         self.update(nodes, regrid=True)
         self._at_rest = np.zeros_like(self.nodes)    # node velocities of a surface at rest
 
@@ -364,8 +367,8 @@ class ContactSurface:
     def update(self, nodes, regrid=False):
         """Move the surface to new node positions (normals renewed, grid rebuilt past the skin)."""
         self.nodes = np.ascontiguousarray(nodes, dtype=float)
-        bad = _face_geometry(self.nodes, self.tris, self.tedge, self.normals, self.area, self.centres,
-                             self.radii, self.enormal, self.vnormal)
+        bad = _face_geometry(self.nodes, self.tris, self.tedge, self.normals, self.area, self.records,
+                             self.enormal, self.vnormal)
         if bad:
             raise ValueError(f"target.faces: {bad} degenerate triangles (zero area)")
         if regrid or np.abs(self.nodes - self._built_at).max(initial=0.0) > self.skin:
@@ -381,7 +384,7 @@ class ContactSurface:
         force, face = np.empty((n, 3)), np.empty(n, np.int64)
         weights, gap, shp = np.empty((n, 3)), np.empty(n), np.empty((n, self.fnodes.shape[1]))
         node_force = np.zeros_like(self.nodes)
-        geo = (self.tris, self.normals, self.centres, self.radii)
+        geo = (self.tris, self.normals, self.records)
         topo = (self.tedge, self.enormal, self.erim, self.vnormal, self.vrim)
         grid = (self.lo, self.cs, self.shape, self.start, self.items)
         params = np.array([float(zeta), self.d0, self.depth])
