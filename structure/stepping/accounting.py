@@ -29,8 +29,8 @@ Mass changes keep ``node_mass``, ``mass`` = repeat(node_mass, 3), ``minv`` = fre
 the mass is 0), ``free`` and ``v`` consistent and invalidate the cached stable step.
 
 ``MassEnergyAccount`` is a mixin of ``structure.Structure``; it uses the host's ``n_nodes``, ``node_mass``,
-``_node_mass0``, ``mass``, ``minv``, ``free``, ``state`` (u, v), ``v``, ``K``, ``damping``,
-``contributors``, ``_losses`` and ``_dt_stable``. Units: SI.
+``_node_mass0``, ``mass``, ``minv``, ``free``, ``state`` (u, v), ``v``, the step's K (``K_blocks``,
+``matrix_free``), ``damping``, ``contributors``, ``_losses`` and ``_dt_stable``. Units: SI.
 """
 from __future__ import annotations
 
@@ -133,7 +133,13 @@ class MassEnergyAccount:
         return sms.kinetic_energy(self.state.v, self.node_mass, self.free)
 
     def _stored_K(self, u) -> float:
-        return 0.5 * float(u @ (self.K @ u))
+        """u.K u / 2 [J] through the step's two parts of K (the node blocks and the matrix-free
+        regions: K itself to round-off, in a third of the time of the whole CSR K on the tube)."""
+        f = np.empty_like(u)
+        self.K_blocks.product(u, u, 0.0, f)
+        if self.matrix_free is not None:
+            self.matrix_free.add_product(u, f)
+        return 0.5 * float(u @ f)
 
     def external_work(self) -> float:
         """Work of the external forces [J] (``energies()["external_work_J"]``, without the rest
