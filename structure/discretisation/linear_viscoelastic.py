@@ -43,6 +43,9 @@ import numpy as np
 from numba import njit, prange
 
 from ..materials.prony import Prony
+from .column_materials import F_NEW, NQ, column9
+from .column_pass import NB, _scratch, block_gradients, deformation
+from .element_loop import chunk_count
 from .large_deformation import linearised_material, region_stable_dt
 from .matrix_free import MatrixFreeElastic
 
@@ -92,6 +95,38 @@ def add_region_forces(f, dofs, f_old, du, f_int):
     return 0.5 * w
 
 
+@njit(cache=True, error_model="numpy")
+def _deviatoric_square(S, Ms, w, e):
+    """sum_q w |dev sym(g)|^2 over the element's points, g the gradient in the F_NEW rows."""
+    acc = 0.0
+    for q in range(Ms.shape[2]):
+        g = column9(S, F_NEW, q)
+        m = (g[0] + g[4] + g[8]) / 3.0
+        a, b, c = g[0] - m, g[4] - m, g[8] - m
+        x, y, z = 0.5 * (g[1] + g[3]), 0.5 * (g[2] + g[6]), 0.5 * (g[5] + g[7])
+        acc += w[e, q] * (a * a + b * b + c * c + 2.0 * (x * x + y * y + z * z))
+    return acc
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def branch_energy(elements, conn, Z, weight, nchunk):
+    """sum_i weight_i int |dev eps(z_i)|^2 dV over the elements, ``Z`` (N, m) the branches' fields
+    on the region's DOFs (row i flat over its nodes, ``conn`` the elements' nodes in that
+    numbering); the gradients as in ``column_pass`` (one matrix product a block and field)."""
+    _, Gm, _, Ms, w, nq = elements
+    nblocks = (conn.shape[0] + NB - 1) // NB
+    part = np.zeros(nchunk)
+    for ch in prange(nchunk):
+        U, Hb, _, S = _scratch(conn.shape[1], nq, Ms.shape[2])
+        for blk in range(ch, nblocks, nchunk):
+            for i in range(Z.shape[0]):
+                e0, nb = block_gradients(U, Hb, Z[i], conn, Gm, blk)
+                for e in range(e0, e0 + nb):
+                    deformation(S, Hb, e - e0, Ms, e, 0.0)
+                    part[ch] += weight[i] * _deviatoric_square(S, Ms, w, e)
+    return part.sum()
+
+
 def gradient_norm_max(elements, u) -> float:
     """The largest |grad u| (Frobenius) at the points of ``elements`` = (conn, Gm, Gm^T, Ms, w,
     nq) of ``column_pass.column_gradients`` (the padding columns left out), u flat."""
@@ -123,11 +158,11 @@ class LinearViscoelastic:
         disc, ne = structure.disc, len(self.elements)
         self.bulk = MatrixFreeElastic.with_moduli(disc, self.elements,
                                                   np.tile([material.K, 0.0], (ne, 1)), region)
-        self.deviatoric = MatrixFreeElastic.with_moduli(disc, self.elements,
-                                                        np.tile([-2.0 / 3.0, 1.0], (ne, 1)), region)
         self._moduli = (float(material.K), 0.0, -2.0 / 3.0, 1.0)
         nodes = np.unique(disc.conn[self.elements])
         self.dofs = (3 * nodes[:, None] + np.arange(3)).ravel()
+        self._local_conn = [np.ascontiguousarray(np.searchsorted(nodes, data[0]))
+                            for data, *_ in self.bulk.groups]        # the groups' nodes, numbered in the region
         m = len(self.dofs)
         self.z = np.zeros((m, material.n_terms))
         self.u_old, self.f_old, self._du = np.zeros(m), np.zeros(m), np.zeros(m)
@@ -154,7 +189,8 @@ class LinearViscoelastic:
 
     def stored_energy(self) -> float:
         """Elastic energy of the equilibrium spring and the branches at the last displacement
-        the region was given [J] (module docstring; 2 + N products, kept until the next step)."""
+        the region was given [J] (module docstring; one product for the spring, the branches'
+        gradients in one pass, ``branch_energy``; kept until the next step)."""
         if self._stored is None:
             self._stored = self._stored_now()
         return self._stored
@@ -166,20 +202,16 @@ class LinearViscoelastic:
         G0 = self.material.G0
         self.bulk.add_pair_product(x, G0 * self.material.g_inf * x, self._moduli, f)
         e = 0.5 * float(self.u_old @ f[self.dofs])
-        for i, g in enumerate(self.material.g):
-            if g > 0.0:
-                x[self.dofs] = self.z[:, i]
-                e += float(self.z[:, i] @ self._product(self.deviatoric, x)) / (2.0 * G0 * g)
+        g = np.asarray(self.material.g)
+        weight = np.divide(1.0, G0 * g, out=np.zeros_like(g), where=g > 0)   # int h:h / (4 G_i)
+        Z = np.ascontiguousarray(self.z.T)
+        for (data, _, alive, _), conn in zip(self.bulk.groups, self._local_conn):
+            e += branch_energy(data, conn, Z, weight, chunk_count(len(alive)))
         return e
 
     def dissipation(self) -> float:
         """Viscous dissipation [J]: the work less the stored energy."""
         return self.work - self.stored_energy()
-
-    def _product(self, op, x) -> np.ndarray:
-        f = np.zeros_like(x)
-        op.add_product(x, f)
-        return f[self.dofs]
 
     def stable_dt(self) -> float:
         """The region's own step [s]: its instantaneous small-strain stiffness on its lumped mass."""
