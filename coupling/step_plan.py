@@ -28,11 +28,12 @@ BIRD_NS = {"pair": 20.0}
 # one target step: per DOF (the two step kernels), per stored 3 x 3 block of the linear
 # stiffness (its upper triangle, each block used twice: bench_block_matvec.py gave the product
 # 1.36x faster than over all the blocks at 4.3 ns each, so 2 x 4.3 / 1.36 = 6 ns a stored
-# block), per quadrature point of a matrix-free elastic region and of
+# block; 32-bit indices and no scatter table since made it 1.21-1.24x faster on two threads:
+# 4.8 ns), per quadrature point of a matrix-free elastic region and of
 # a nonlinear region by material (bench_large_deformation.py), per branch and DOF of a
 # small-strain Prony region (its recursion: 0.3 ms for 17 x 21 285 on one thread, 0.8 ns, about
 # half on two); "other" for any other model
-TARGET_NS = {"dof": 5.0, "block": 6.0, "matrix_free_point": 42.0, "branch_dof": 0.5, "JohnsonCook": 90.0,
+TARGET_NS = {"dof": 5.0, "block": 4.8, "matrix_free_point": 42.0, "branch_dof": 0.5, "JohnsonCook": 90.0,
              "Prony": 180.0, "MooneyRivlin": 115.0, "PlasticKinematic": 170.0, "other": 400.0}
 
 
