@@ -231,7 +231,7 @@ class StructureTarget:
         for k, g in self.small_strain_peaks.items():
             out[f"{k}_max"] = g
             if g > SMALL_STRAIN_LIMIT:
-                print(f"warning: target.small_strain: {k[len('small_strain_gradient_'):]} reached |grad u| = "
+                print(f"warning: target.small_strain: {self._small_strain[k].region} reached |grad u| = "
                       f"{g:.3g}, above {SMALL_STRAIN_LIMIT} (the small-strain model neglects up to "
                       f"{g * g / 2:.2g} of strain there); run it large-deformation")
         return out

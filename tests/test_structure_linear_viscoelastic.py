@@ -119,3 +119,22 @@ def test_bad_input():
     mesh = box_mesh(1, 1, 1, L, L, T)
     with pytest.raises(ValueError, match="structure.small_strain: region 'glass' has no material"):
         build(mesh, {"solid": TPU}, small_strain=["glass"], element="hex2")
+
+
+def test_target_records_the_gradient_and_warns_above_the_limit(capsys):
+    """A structure target with a small-strain region has its |grad u| as a history column, its
+    largest value among the summary figures, and a one-line warning above SMALL_STRAIN_LIMIT."""
+    from coupling.fe_target import SMALL_STRAIN_LIMIT, StructureTarget
+    s, c = tpu_box()
+    target = StructureTarget(s, face="z1")
+    assert "small_strain_gradient_tpu" in target.columns
+    H = np.diag([1.5, -1.0, 0.5]) * SMALL_STRAIN_LIMIT       # |H| = 1.87 x the limit
+    s.set_state(u=s.X @ H.T)
+    row = target.readings(None, None, None)
+    assert row["small_strain_gradient_tpu"] == pytest.approx(np.linalg.norm(H), rel=1e-12)
+    s.set_state(u=np.zeros_like(s.X))
+    assert target.readings(None, None, None)["small_strain_gradient_tpu"] == 0.0
+    figures = target.figures()
+    assert figures["small_strain_gradient_tpu_max"] == pytest.approx(np.linalg.norm(H), rel=1e-12)
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1 and out[0].startswith("warning: target.small_strain: tpu reached |grad u| = 0.374")

@@ -18,8 +18,9 @@ exactly (by induction from z_i = 0 at rest), and the nodal forces are
     f = K_vol u + K_dev (G_inf u + sum_i z_i),
 
 K_vol = int B^T K (I x I) B and K_dev = int B^T 2 P_dev B (unit shear modulus: Lame parameters
-(-2/3, 1)), two element-by-element products (``matrix_free``). A step costs these two products
-and N multiply-adds per DOF of the region, against the large-deformation pass's deformation
+(-2/3, 1)), both in one element-by-element pass (``MatrixFreeElastic.add_pair_product``: the
+two gradients, one stress, one force product). A step costs that pass and N multiply-adds per
+DOF of the region, against the large-deformation pass's deformation
 gradient, rotations and 6 N-branch history at every point (``prony`` in ``column_pass``).
 
 When it holds: strains and rotations small, |grad u| << 1. The small strain differs from the
