@@ -57,7 +57,7 @@ class NodeBlocks:
         self.n_blocks = len(cols)
         self.cuts, target, self.spill_rows, self.spill_start = _chunks(self.indptr, r, cols)
         spilled = target < 0                                # in block order: a chunk's in turn
-        self.slots = np.ascontiguousarray(-1 - target[spilled])
+        self.slots = np.ascontiguousarray(-1 - target[spilled], dtype=np.int32)
         self.first_spill = np.searchsorted(np.flatnonzero(spilled), self.indptr[self.cuts]).astype(np.int64)
         self._spill = np.zeros(3 * len(self.spill_rows))
         self._x = np.zeros(B.shape[0])              # u + beta v when beta is not 0
@@ -96,7 +96,7 @@ def _chunks(indptr, rows, cols):
         target[sel] = -1 - (start[-1] + inv)
         slot_rows.append(uniq)
         start.append(start[-1] + len(uniq))
-    return (cuts.astype(np.int64), target.astype(np.int32), np.concatenate(slot_rows).astype(np.int64),
+    return (cuts.astype(np.int64), target, np.concatenate(slot_rows).astype(np.int64),
             np.array(start, dtype=np.int64))
 
 
