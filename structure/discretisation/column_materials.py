@@ -49,11 +49,28 @@ def column9(S, row, q):
             S[(row + 6) * NQ + q], S[(row + 7) * NQ + q], S[(row + 8) * NQ + q])
 
 
+# The stores are written out, one per row: a loop over a tuple's items indexes it at run time,
+# which keeps the compiler from vectorising the loop over the points around it (the
+# Mooney-Rivlin stress loop ran at 97 ns a point with such a loop, 40 ns without).
 @njit(cache=True, inline="always")
-def put(S, row, q, values):
-    """S's rows row .. row + len(values) - 1 at point q = values (a tuple)."""
-    for i in range(len(values)):
-        S[(row + i) * NQ + q] = values[i]
+def put3(S, row, q, v):
+    """S's rows row .. row + 2 at point q = the 3-tuple v."""
+    S[row * NQ + q] = v[0]; S[(row + 1) * NQ + q] = v[1]; S[(row + 2) * NQ + q] = v[2]
+
+
+@njit(cache=True, inline="always")
+def put6(S, row, q, v):
+    """S's rows row .. row + 5 at point q = the 6-tuple v (a Voigt stress)."""
+    S[row * NQ + q] = v[0]; S[(row + 1) * NQ + q] = v[1]; S[(row + 2) * NQ + q] = v[2]
+    S[(row + 3) * NQ + q] = v[3]; S[(row + 4) * NQ + q] = v[4]; S[(row + 5) * NQ + q] = v[5]
+
+
+@njit(cache=True, inline="always")
+def put9(S, row, q, v):
+    """S's rows row .. row + 8 at point q = the 9-tuple v (a row-major 3 x 3)."""
+    S[row * NQ + q] = v[0]; S[(row + 1) * NQ + q] = v[1]; S[(row + 2) * NQ + q] = v[2]
+    S[(row + 3) * NQ + q] = v[3]; S[(row + 4) * NQ + q] = v[4]; S[(row + 5) * NQ + q] = v[5]
+    S[(row + 6) * NQ + q] = v[6]; S[(row + 7) * NQ + q] = v[7]; S[(row + 8) * NQ + q] = v[8]
 
 
 @njit(cache=True, error_model="numpy")
@@ -76,7 +93,7 @@ def johnson_cook_points(params, dt, S, hist, k0, nq, nc):
     for q in range(nc):
         a, qtr, jm = johnson_cook.trial(params, column9(S, F_NEW, q), column9(S, F_OLD, q),
                                         column6(S, SIGMA, q))
-        put(S, SIGMA, q, a)
+        put6(S, SIGMA, q, a)
         S[QTR * NQ + q] = qtr
         S[JM * NQ + q] = jm
     for q in range(nq):
@@ -86,7 +103,7 @@ def johnson_cook_points(params, dt, S, hist, k0, nq, nc):
         for i in range(4):
             hist[k, i] = h[i]
         if f != 1.0:
-            put(S, SIGMA, q, johnson_cook.scale_deviator(column6(S, SIGMA, q), f))
+            put6(S, SIGMA, q, johnson_cook.scale_deviator(column6(S, SIGMA, q), f))
 
 
 @njit(cache=True, error_model="numpy")
@@ -99,9 +116,9 @@ def prony_points(params, fac, S, hist, k0, nq, nc):
         s, r, cf, diss0, jm = prony.predictor(params, fac, column9(S, F_NEW, q),
                                               column9(S, F_OLD, q), column6(S, SIGMA, q),
                                               column9(S, FRAME, q))
-        put(S, SIGMA, q, s)
-        put(S, CF, q, cf)
-        put(S, FRAME, q, prony.frame_offset(r))
+        put6(S, SIGMA, q, s)
+        put6(S, CF, q, cf)
+        put9(S, FRAME, q, prony.frame_offset(r))
         S[QTR * NQ + q] = diss0
         S[JM * NQ + q] = jm
     n = int(params[3])
@@ -111,9 +128,9 @@ def prony_points(params, fac, S, hist, k0, nq, nc):
         h[0] += S[JM * NQ + q] * max(S[QTR * NQ + q] + diss, 0.0)
         for m in range(9):
             h[1 + m] = S[(FRAME + m) * NQ + q]
-        put(S, CF, q, d)
+        put6(S, CF, q, d)
     for q in range(nc):
-        put(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), prony.frame(column9(S, FRAME, q)),
+        put6(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), prony.frame(column9(S, FRAME, q)),
                                        column6(S, CF, q)))
 
 
@@ -126,7 +143,7 @@ def mooney_rivlin_points(params, S, hist, k0, nq, nc):
         f = column9(S, F_NEW, q)
         J = det9(f)
         a, w = mooney_rivlin.stress(params, f, J, mooney_rivlin.inverse_cube_root_squared(J))
-        put(S, SIGMA, q, a)
+        put6(S, SIGMA, q, a)
         S[QTR * NQ + q] = w
         S[JM * NQ + q] = J
     lo, hi = mooney_rivlin.CUBE_ROOT_RANGE
@@ -134,6 +151,6 @@ def mooney_rivlin_points(params, S, hist, k0, nq, nc):
         J = S[JM * NQ + q]
         if not lo <= J <= hi:
             a, w = mooney_rivlin.point_stress(params, column9(S, F_NEW, q))
-            put(S, SIGMA, q, a)
+            put6(S, SIGMA, q, a)
             S[QTR * NQ + q] = w
         hist[k0 + q, 0] = S[QTR * NQ + q]

@@ -35,7 +35,7 @@ from numba import njit, prange
 
 from . import column_materials
 from .column_materials import (F_NEW, F_OLD, JM, NQ, PIOLA, PM, ROWS, SIGMA, WORK, column6, column9,
-                               material_points, put)
+                               material_points, put3)
 from .element_loop import chunk_count, first_piola, scatter, step_work, stamp_with_materials
 
 NB = 32                   # elements per block (module docstring: below OpenBLAS's threading size)
@@ -126,7 +126,7 @@ def load_state(S, F, sigma, k0, nq, nc):
             S[(SIGMA + i) * NQ + q] = sigma[k, i]
     for q in range(nc):
         p = first_piola(column9(S, F_OLD, q), column6(S, SIGMA, q))
-        put(S, PIOLA, q, p[0]); put(S, PIOLA + 3, q, p[1]); put(S, PIOLA + 6, q, p[2])
+        put3(S, PIOLA, q, p[0]); put3(S, PIOLA + 3, q, p[1]); put3(S, PIOLA + 6, q, p[2])
 
 
 @njit(cache=True, error_model="numpy")
