@@ -21,9 +21,9 @@ so that the compiler vectorises it:
   rest one point at a time (Johnson-Cook's radial return, cheap below the yield stress; Prony's
   branch recursion, over the history in place).
 
-The blocks are dealt to the chunks of a prange in turn (block b to chunk b mod nchunk), so a
-yielding region, where the return costs most, is shared by the threads. The element forces are
-then added by ``element_loop.scatter``. The plastic-kinematic model stays in ``element_loop``'s
+The blocks are dealt to the chunks of a prange in turn, so that a yielding region, where the
+return costs most, is shared by the threads, and each of T threads gets every T-th block
+(``lead_block``). The element forces are then added by ``element_loop.scatter``. The plastic-kinematic model stays in ``element_loop``'s
 point-by-point pass (called through the scratch it measured 0.95x). ``elastic_forces`` is the
 same blocks and stages without a state, with Hooke's law: the matrix-free K x of
 ``matrix_free``. Units: SI.
@@ -36,7 +36,8 @@ from numba import njit, prange
 from . import column_materials
 from .column_materials import (F_NEW, F_OLD, JM, NQ, PIOLA, PM, ROWS, SIGMA, WORK, column6, column9,
                                material_points, put3)
-from .element_loop import chunk_count, first_piola, scatter, step_work, stamp_with_materials
+from .element_loop import (CHUNKS_PER_THREAD, chunk_count, first_piola, scatter, step_work,
+                           stamp_with_materials)
 
 NB = 32                   # elements per block (module docstring: below OpenBLAS's threading size)
 
@@ -67,6 +68,20 @@ def column_gradients(basis):
     w = np.zeros((ne, nc))
     w[:, :nq] = basis.dx
     return Gm.reshape(nn, 3 * nc), Ms, w
+
+
+@njit(cache=True)
+def lead_block(ch, nchunk):
+    """The first block of chunk ``ch``; a chunk takes every nchunk-th block from it. The
+    threads take the chunks of a prange in contiguous runs (static schedule), and
+    ``chunk_count`` makes CHUNKS_PER_THREAD chunks a thread, so the chunks of one thread start
+    at blocks a thread count apart: thread t of T gets the blocks b = t mod T, and two
+    threads' block counts differ by at most one (block b to chunk b mod nchunk gave thread 0 of
+    2 six of a gasket's ten blocks)."""
+    if nchunk % CHUNKS_PER_THREAD:
+        return ch
+    nt = nchunk // CHUNKS_PER_THREAD
+    return (ch % CHUNKS_PER_THREAD) * nt + ch // CHUNKS_PER_THREAD
 
 
 # ----------------------------------------------------------------------------- the stages
@@ -250,7 +265,7 @@ def material_forces(material, elements, u, dt, F, sigma, hist, wint, fe, nchunk)
     nblocks = (ne + NB - 1) // NB
     for ch in prange(nchunk):
         U, Hb, Pb, S = _scratch(nn, nq, Ms.shape[2])
-        for blk in range(ch, nblocks, nchunk):
+        for blk in range(lead_block(ch, nchunk), nblocks, nchunk):
             e0, nb = block_gradients(U, Hb, u, conn, Gm, blk)
             for r in range(nb):
                 e = e0 + r
@@ -283,7 +298,7 @@ def elastic_forces(elements, lame, x, fe, nchunk):
     conn, Gm, GmT, Ms, w, nq = elements
     for ch in prange(nchunk):
         U, Hb, Pb, S = _scratch(conn.shape[1], nq, Ms.shape[2])
-        for blk in range(ch, (conn.shape[0] + NB - 1) // NB, nchunk):
+        for blk in range(lead_block(ch, nchunk), (conn.shape[0] + NB - 1) // NB, nchunk):
             e0, nb = block_gradients(U, Hb, x, conn, Gm, blk)
             hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb)
             block_forces(Pb, GmT, fe, e0, nb)
@@ -298,7 +313,7 @@ def elastic_pair_forces(elements, moduli, x, y, fe, nchunk):
     for ch in prange(nchunk):
         U, Hb, Pb, S = _scratch(conn.shape[1], nq, Ms.shape[2])
         Hy = np.zeros_like(Hb)
-        for blk in range(ch, (conn.shape[0] + NB - 1) // NB, nchunk):
+        for blk in range(lead_block(ch, nchunk), (conn.shape[0] + NB - 1) // NB, nchunk):
             e0, nb = block_gradients(U, Hy, y, conn, Gm, blk)
             block_gradients(U, Hb, x, conn, Gm, blk)
             for e in range(e0, e0 + nb):

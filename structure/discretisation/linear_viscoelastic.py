@@ -45,7 +45,7 @@ from numba import njit, prange
 
 from ..materials.prony import Prony
 from .column_materials import F_NEW, NQ, column9
-from .column_pass import NB, _scratch, block_gradients, deformation
+from .column_pass import NB, _scratch, block_gradients, deformation, lead_block
 from .element_loop import chunk_count
 from .large_deformation import linearised_material, region_stable_dt
 from .matrix_free import MatrixFreeElastic
@@ -119,7 +119,7 @@ def branch_energy(elements, conn, Z, weight, nchunk):
     part = np.zeros(nchunk)
     for ch in prange(nchunk):
         U, Hb, _, S = _scratch(conn.shape[1], nq, Ms.shape[2])
-        for blk in range(ch, nblocks, nchunk):
+        for blk in range(lead_block(ch, nchunk), nblocks, nchunk):
             for i in range(Z.shape[0]):
                 e0, nb = block_gradients(U, Hb, Z[i], conn, Gm, blk)
                 for e in range(e0, e0 + nb):

@@ -68,6 +68,9 @@ class NodeBlocks:
             B = self.full
             kernels.block_matvec(B.indptr, B.indices, B.data, u, v, beta, out)
             return
+        if self.n_blocks == 0:                 # no linear K (e.g. every region matrix-free)
+            out.fill(0.0)
+            return
         x = u
         if beta != 0.0:
             x = self._x
