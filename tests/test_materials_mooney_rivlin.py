@@ -146,7 +146,7 @@ def test_mooney_rivlin_column_stage_equals_point_update_inside_and_outside_the_c
         for i in range(9):
             S[(cm.F_NEW + i) * cm.NQ + q] = f.ravel()[i]
     hist = np.zeros((len(F), 1))
-    cm.mooney_rivlin_points(model.params(), S, hist, 0, len(F), cm.NQ)
+    cm.mooney_rivlin_points(model.params(), S, hist, 0, len(F), (0,) * cm.NQ)
     for q, f in enumerate(F):
         sig, h = np.zeros(6), np.zeros(1)
         mr.update(model.params(), f, f, 0.0, sig, h)

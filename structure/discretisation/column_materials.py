@@ -74,23 +74,24 @@ def put9(S, row, q, v):
 
 
 @njit(cache=True, error_model="numpy")
-def material_points(mid, params, work, dt, S, hist, k0, nq, nc):
+def material_points(mid, params, work, dt, S, hist, k0, nq, cols):
     """The material stage of model ``mid`` (``element_loop``'s ids: Johnson-Cook, Prony or
-    Mooney-Rivlin) at an element's points k0 .. k0 + nq - 1 (nc scratch columns, the padded
-    ones included); ``work`` = ``element_loop.step_work`` of the step."""
+    Mooney-Rivlin) at an element's points k0 .. k0 + nq - 1 (``cols``: the scratch columns, the
+    padded ones included, as ``column_pass.width``); ``work`` = ``element_loop.step_work`` of
+    the step."""
     if mid == JOHNSON_COOK:
-        johnson_cook_points(params, dt, S, hist, k0, nq, nc)
+        johnson_cook_points(params, dt, S, hist, k0, nq, cols)
     elif mid == PRONY:
-        prony_points(params, work, S, hist, k0, nq, nc)
+        prony_points(params, work, S, hist, k0, nq, cols)
     else:
-        mooney_rivlin_points(params, S, hist, k0, nq, nc)
+        mooney_rivlin_points(params, S, hist, k0, nq, cols)
 
 
 @njit(cache=True, error_model="numpy")
-def johnson_cook_points(params, dt, S, hist, k0, nq, nc):
+def johnson_cook_points(params, dt, S, hist, k0, nq, cols):
     """Johnson-Cook at all of an element's points: the elastic predictor side by side, then the
     radial return where a point yields."""
-    for q in range(nc):
+    for q in range(len(cols)):
         a, qtr, jm = johnson_cook.trial(params, column9(S, F_NEW, q), column9(S, F_OLD, q),
                                         column6(S, SIGMA, q))
         put6(S, SIGMA, q, a)
@@ -107,12 +108,12 @@ def johnson_cook_points(params, dt, S, hist, k0, nq, nc):
 
 
 @njit(cache=True, error_model="numpy")
-def prony_points(params, fac, S, hist, k0, nq, nc):
+def prony_points(params, fac, S, hist, k0, nq, cols):
     """Prony at all of an element's points (module docstring); ``fac`` = ``prony.step_factors``."""
     for q in range(nq):
         for m in range(9):
             S[(FRAME + m) * NQ + q] = hist[k0 + q, 1 + m]
-    for q in range(nc):
+    for q in range(len(cols)):
         s, r, cf, diss0, jm = prony.predictor(params, fac, column9(S, F_NEW, q),
                                               column9(S, F_OLD, q), column6(S, SIGMA, q),
                                               column9(S, FRAME, q))
@@ -129,17 +130,17 @@ def prony_points(params, fac, S, hist, k0, nq, nc):
         for m in range(9):
             h[1 + m] = S[(FRAME + m) * NQ + q]
         put6(S, CF, q, d)
-    for q in range(nc):
+    for q in range(len(cols)):
         put6(S, SIGMA, q, prony.relaxed(column6(S, SIGMA, q), prony.frame(column9(S, FRAME, q)),
                                        column6(S, CF, q)))
 
 
 @njit(cache=True, error_model="numpy")
-def mooney_rivlin_points(params, S, hist, k0, nq, nc):
+def mooney_rivlin_points(params, S, hist, k0, nq, cols):
     """Mooney-Rivlin at all of an element's points: the stress side by side with J^(-2/3) from
     ``mooney_rivlin.inverse_cube_root_squared``; a point with J outside its range
     (``CUBE_ROOT_RANGE``) is done again one at a time with pow (NaN stress where J <= 0)."""
-    for q in range(nc):
+    for q in range(len(cols)):
         f = column9(S, F_NEW, q)
         J = det9(f)
         a, w = mooney_rivlin.stress(params, f, J, mooney_rivlin.inverse_cube_root_squared(J))

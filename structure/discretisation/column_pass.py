@@ -23,10 +23,12 @@ so that the compiler vectorises it:
 
 The blocks are dealt to the chunks of a prange in turn, so that a yielding region, where the
 return costs most, is shared by the threads, and each of T threads gets every T-th block
-(``lead_block``). The element forces are then added by ``element_loop.scatter``. The plastic-kinematic model stays in ``element_loop``'s
-point-by-point pass (called through the scratch it measured 0.95x). ``elastic_forces`` is the
-same blocks and stages without a state, with Hooke's law: the matrix-free K x of
-``matrix_free``. Units: SI.
+(``lead_block``). The element forces are then added by ``element_loop.scatter``. Every loop
+over an element's columns runs to ``len(cols)``, a tuple's length (``width``), so that its
+trip count is a constant of the compiled pass. The plastic-kinematic model stays in
+``element_loop``'s point-by-point pass (called through the scratch it measured 0.95x).
+``elastic_forces`` is the same blocks and stages without a state, with Hooke's law: the
+matrix-free K x of ``matrix_free``. Units: SI.
 """
 from __future__ import annotations
 
@@ -48,6 +50,15 @@ def columns(nq: int) -> int:
     if nq > NQ:
         raise ValueError(f"large_deformation.element = {nq} quadrature points: expected at most {NQ}")
     return min(NQ, -(-nq // 4) * 4)
+
+
+def width(nc: int) -> tuple:
+    """The scratch columns of an element as a tuple of nc zeros, the passes' ``cols``: numba
+    compiles a pass for each tuple length, so every loop over the columns, ``range(len(cols))``,
+    has a trip count known to the compiler, which vectorises it without a scalar remainder
+    loop (the deformation gradient at 28 columns: 13.7 ns a column with the count read from an
+    array's shape, 7.2 ns with it constant)."""
+    return (0,) * nc
 
 
 def column_gradients(basis):
@@ -113,11 +124,11 @@ def gather(U, u, conn, e0, nb):
 
 
 @njit(cache=True, error_model="numpy")
-def deformation(S, Hb, r, Ms, e, identity, row=F_NEW):
+def deformation(S, Hb, r, Ms, e, cols, identity, row=F_NEW):
     """F = identity I + H M at the element's points (1: the deformation gradient, 0: the
     displacement gradient) into the 9 scratch rows from ``row``, from its gradient rows
-    Hb[3 r + i, k nc + q]."""
-    nc = Ms.shape[2]
+    Hb[3 r + i, k nc + q], nc = len(cols)."""
+    nc = len(cols)
     for i in range(3):
         for j in range(3):
             d = identity if i == j else 0.0
@@ -128,7 +139,7 @@ def deformation(S, Hb, r, Ms, e, identity, row=F_NEW):
 
 
 @njit(cache=True, error_model="numpy")
-def load_state(S, F, sigma, k0, nq, nc):
+def load_state(S, F, sigma, k0, nq, cols):
     """The points' old F and sigma into the scratch (point k0 + q in column q), and their old
     P = sigma cof(F) from them (the state keeps no P: 72 bytes a point less to read and write
     every step, for some 60 flops a point in vector loops)."""
@@ -139,17 +150,17 @@ def load_state(S, F, sigma, k0, nq, nc):
                 S[(F_OLD + 3 * i + j) * NQ + q] = F[k, i, j]
         for i in range(6):
             S[(SIGMA + i) * NQ + q] = sigma[k, i]
-    for q in range(nc):
+    for q in range(len(cols)):
         p = first_piola(column9(S, F_OLD, q), column6(S, SIGMA, q))
         put3(S, PIOLA, q, p[0]); put3(S, PIOLA + 3, q, p[1]); put3(S, PIOLA + 6, q, p[2])
 
 
 @njit(cache=True, error_model="numpy")
-def piola(S, Ms, w, e):
+def piola(S, Ms, w, e, cols):
     """At the element's points: P = sigma cof(F) (over the old P rows, after the trapezoidal
     work (P_old + P) : (F - F_old) into the work row) and Pm = w P M^T. The scratch is the only
     array written (one array: the compiler sees its rows apart and vectorises)."""
-    for q in range(Ms.shape[2]):
+    for q in range(len(cols)):
         f = column9(S, F_NEW, q)
         fo = column9(S, F_OLD, q)
         po = column9(S, PIOLA, q)
@@ -201,18 +212,18 @@ def _stress_rows(S, Ms, w, e, q, s):
 
 
 @njit(cache=True, error_model="numpy")
-def hooke(S, Ms, w, e, lam, mu):
+def hooke(S, Ms, w, e, cols, lam, mu):
     """Small strain at the element's points, from the displacement gradient in the F_NEW rows:
     sigma = lam tr(eps) I + 2 mu eps, eps = sym(grad u), and Pm = w sigma M^T."""
-    for q in range(Ms.shape[2]):
+    for q in range(len(cols)):
         _stress_rows(S, Ms, w, e, q, _small_strain_stress(column9(S, F_NEW, q), lam, mu))
 
 
 @njit(cache=True, error_model="numpy")
-def hooke_pair(S, Ms, w, e, moduli):
+def hooke_pair(S, Ms, w, e, cols, moduli):
     """``hooke`` of two gradients, the F_NEW rows with (lam_a, mu_a) and the F_OLD rows with
     (lam_b, mu_b) of ``moduli``: the stresses summed."""
-    for q in range(Ms.shape[2]):
+    for q in range(len(cols)):
         a = _small_strain_stress(column9(S, F_NEW, q), moduli[0], moduli[1])
         b = _small_strain_stress(column9(S, F_OLD, q), moduli[2], moduli[3])
         _stress_rows(S, Ms, w, e, q, (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3],
@@ -220,9 +231,9 @@ def hooke_pair(S, Ms, w, e, moduli):
 
 
 @njit(cache=True, error_model="numpy")
-def to_block(S, Pb, r):
+def to_block(S, Pb, r, cols):
     """The element's Pm rows into rows 3 r .. 3 r + 2 of the block (Pb[3 r + i, j nc + q])."""
-    nc = Pb.shape[1] // 3
+    nc = len(cols)
     for i in range(3):
         for j in range(3):
             for q in range(nc):
@@ -256,37 +267,37 @@ def _scratch(nn, nq, nc):
 def material_forces(material, elements, u, dt, F, sigma, hist, wint, fe, nchunk):
     """One element pass (module docstring) over the live elements. ``material`` = (id, params,
     the step's work: ``column_materials.material_points``); ``elements`` = (conn, Gm, Gm^T, Ms,
-    w, alive, nq) of ``column_gradients``, read only; the arrays the pass writes (F, sigma, hist,
+    w, alive, nq, cols) of ``column_gradients`` and ``width``, read only; the arrays the pass writes (F, sigma, hist,
     wint, fe) come on their own (a prange loop's writes to an array unpacked from a tuple are
     lost in numba 0.68.1: docs/architecture.md)."""
     mid, params, work = material
-    conn, Gm, GmT, Ms, w, alive, nq = elements
+    conn, Gm, GmT, Ms, w, alive, nq, cols = elements
     ne, nn = conn.shape[0], conn.shape[1]
     nblocks = (ne + NB - 1) // NB
     for ch in prange(nchunk):
-        U, Hb, Pb, S = _scratch(nn, nq, Ms.shape[2])
+        U, Hb, Pb, S = _scratch(nn, nq, len(cols))
         for blk in range(lead_block(ch, nchunk), nblocks, nchunk):
             e0, nb = block_gradients(U, Hb, u, conn, Gm, blk)
             for r in range(nb):
                 e = e0 + r
                 if alive[e] == 0:
                     continue
-                deformation(S, Hb, r, Ms, e, 1.0)
-                load_state(S, F, sigma, e * nq, nq, Ms.shape[2])
-                material_points(mid, params, work, dt, S, hist, e * nq, nq, Ms.shape[2])
-                piola(S, Ms, w, e)
-                to_block(S, Pb, r)
+                deformation(S, Hb, r, Ms, e, cols, 1.0)
+                load_state(S, F, sigma, e * nq, nq, cols)
+                material_points(mid, params, work, dt, S, hist, e * nq, nq, cols)
+                piola(S, Ms, w, e, cols)
+                to_block(S, Pb, r, cols)
                 store_state(S, F, sigma, wint, e * nq, nq)
             block_forces(Pb, GmT, fe, e0, nb)
 
 
 @njit(cache=True, error_model="numpy")
-def hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb):
+def hooke_block(S, Hb, Pb, Ms, w, cols, lame, e0, nb):
     """Small-strain stress and w sigma M^T of the block's elements, from their gradients Hb."""
     for e in range(e0, e0 + nb):
-        deformation(S, Hb, e - e0, Ms, e, 0.0)
-        hooke(S, Ms, w, e, lame[e, 0], lame[e, 1])
-        to_block(S, Pb, e - e0)
+        deformation(S, Hb, e - e0, Ms, e, cols, 0.0)
+        hooke(S, Ms, w, e, cols, lame[e, 0], lame[e, 1])
+        to_block(S, Pb, e - e0, cols)
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -294,13 +305,13 @@ def elastic_forces(elements, lame, x, fe, nchunk):
     """The element forces of linear elasticity at displacement x, f_a = sum_q w sigma dN_a/dX
     with sigma = lam tr(eps) I + 2 mu eps of eps = sym(grad x) (the element's K x, matrix-free):
     the blocks and stages of ``material_forces`` without a state. ``elements`` = (conn, Gm,
-    Gm^T, Ms, w, nq), ``lame`` (nel, 2) = (lam, mu) per element."""
-    conn, Gm, GmT, Ms, w, nq = elements
+    Gm^T, Ms, w, nq, cols), ``lame`` (nel, 2) = (lam, mu) per element."""
+    conn, Gm, GmT, Ms, w, nq, cols = elements
     for ch in prange(nchunk):
-        U, Hb, Pb, S = _scratch(conn.shape[1], nq, Ms.shape[2])
+        U, Hb, Pb, S = _scratch(conn.shape[1], nq, len(cols))
         for blk in range(lead_block(ch, nchunk), (conn.shape[0] + NB - 1) // NB, nchunk):
             e0, nb = block_gradients(U, Hb, x, conn, Gm, blk)
-            hooke_block(S, Hb, Pb, Ms, w, lame, e0, nb)
+            hooke_block(S, Hb, Pb, Ms, w, cols, lame, e0, nb)
             block_forces(Pb, GmT, fe, e0, nb)
 
 
@@ -309,18 +320,18 @@ def elastic_pair_forces(elements, moduli, x, y, fe, nchunk):
     """The element forces K_a x + K_b y of two small-strain operators on the same elements,
     ``moduli`` = (lam_a, mu_a, lam_b, mu_b), in one pass: both gradients, one stress, one force
     product (``linear_viscoelastic``'s bulk and deviatoric operators)."""
-    conn, Gm, GmT, Ms, w, nq = elements
+    conn, Gm, GmT, Ms, w, nq, cols = elements
     for ch in prange(nchunk):
-        U, Hb, Pb, S = _scratch(conn.shape[1], nq, Ms.shape[2])
+        U, Hb, Pb, S = _scratch(conn.shape[1], nq, len(cols))
         Hy = np.zeros_like(Hb)
         for blk in range(lead_block(ch, nchunk), (conn.shape[0] + NB - 1) // NB, nchunk):
             e0, nb = block_gradients(U, Hy, y, conn, Gm, blk)
             block_gradients(U, Hb, x, conn, Gm, blk)
             for e in range(e0, e0 + nb):
-                deformation(S, Hb, e - e0, Ms, e, 0.0)
-                deformation(S, Hy, e - e0, Ms, e, 0.0, F_OLD)
-                hooke_pair(S, Ms, w, e, moduli)
-                to_block(S, Pb, e - e0)
+                deformation(S, Hb, e - e0, Ms, e, cols, 0.0)
+                deformation(S, Hy, e - e0, Ms, e, cols, 0.0, F_OLD)
+                hooke_pair(S, Ms, w, e, cols, moduli)
+                to_block(S, Pb, e - e0, cols)
             block_forces(Pb, GmT, fe, e0, nb)
 
 
@@ -334,7 +345,7 @@ def run(c, u, dt, f_int) -> None:
 def element_pass(c, u, dt) -> None:
     """``material_forces`` over the elements of ``LargeDeformation`` ``c``."""
     material = (c.material_id, c.params, step_work(c.material_id, c.params, dt))
-    material_forces(material, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp), u, dt, c.F,
+    material_forces(material, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp, c.cols), u, dt, c.F,
                     c.sigma, c.hist, c.wint, c._fe, chunk_count(c.n_elements))
 
 

@@ -187,6 +187,7 @@ class LargeDeformation:
             if self.columns:
                 self.Gm, self.Ms, self.wq = column_pass.column_gradients(b)
                 self.GmT = np.ascontiguousarray(self.Gm.T)
+                self.cols = column_pass.width(self.Ms.shape[2])
             else:
                 self.G, self.GT, self.M = element_loop.reference_gradients(b)
             self.w = np.ascontiguousarray(b.dx)

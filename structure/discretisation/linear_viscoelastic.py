@@ -97,10 +97,10 @@ def add_region_forces(f, dofs, f_old, du, f_int):
 
 
 @njit(cache=True, error_model="numpy")
-def _deviatoric_square(S, Ms, w, e):
+def _deviatoric_square(S, w, e, cols):
     """sum_q w |dev sym(g)|^2 over the element's points, g the gradient in the F_NEW rows."""
     acc = 0.0
-    for q in range(Ms.shape[2]):
+    for q in range(len(cols)):
         g = column9(S, F_NEW, q)
         m = (g[0] + g[4] + g[8]) / 3.0
         a, b, c = g[0] - m, g[4] - m, g[8] - m
@@ -114,24 +114,24 @@ def branch_energy(elements, conn, Z, weight, nchunk):
     """sum_i weight_i int |dev eps(z_i)|^2 dV over the elements, ``Z`` (N, m) the branches' fields
     on the region's DOFs (row i flat over its nodes, ``conn`` the elements' nodes in that
     numbering); the gradients as in ``column_pass`` (one matrix product a block and field)."""
-    _, Gm, _, Ms, w, nq = elements
+    _, Gm, _, Ms, w, nq, cols = elements
     nblocks = (conn.shape[0] + NB - 1) // NB
     part = np.zeros(nchunk)
     for ch in prange(nchunk):
-        U, Hb, _, S = _scratch(conn.shape[1], nq, Ms.shape[2])
+        U, Hb, _, S = _scratch(conn.shape[1], nq, len(cols))
         for blk in range(lead_block(ch, nchunk), nblocks, nchunk):
             for i in range(Z.shape[0]):
                 e0, nb = block_gradients(U, Hb, Z[i], conn, Gm, blk)
                 for e in range(e0, e0 + nb):
-                    deformation(S, Hb, e - e0, Ms, e, 0.0)
-                    part[ch] += weight[i] * _deviatoric_square(S, Ms, w, e)
+                    deformation(S, Hb, e - e0, Ms, e, cols, 0.0)
+                    part[ch] += weight[i] * _deviatoric_square(S, w, e, cols)
     return part.sum()
 
 
 def gradient_norm_max(elements, u) -> float:
     """The largest |grad u| (Frobenius) at the points of ``elements`` = (conn, Gm, Gm^T, Ms, w,
-    nq) of ``column_pass.column_gradients`` (the padding columns left out), u flat."""
-    conn, Gm, _, Ms, w, _ = elements
+    nq, cols) of ``column_pass.column_gradients`` (the padding columns left out), u flat."""
+    conn, Gm, _, Ms, w, _, _ = elements
     ne, nc = conn.shape[0], Ms.shape[2]
     U = np.asarray(u).reshape(-1, 3)[conn]                                   # (e, a, i)
     Hr = np.matmul(U.transpose(0, 2, 1), Gm).reshape(ne, 3, 3, nc)           # (e, i, k, q)

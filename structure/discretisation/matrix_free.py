@@ -54,7 +54,8 @@ class MatrixFreeElastic:
         b = disc.region_basis(elements, vector=False)
         Gm, Ms, w = column_pass.column_gradients(b)
         conn = np.ascontiguousarray(b.element_dofs.T)
-        data = (conn, Gm, np.ascontiguousarray(Gm.T), Ms, w, int(b.X.shape[1]))
+        data = (conn, Gm, np.ascontiguousarray(Gm.T), Ms, w, int(b.X.shape[1]),
+                column_pass.width(Ms.shape[2]))
         return data, np.ascontiguousarray(lame), np.ones(len(elements), dtype=np.uint8), \
             np.zeros((len(elements), 3, conn.shape[1]))
 
