@@ -129,13 +129,15 @@ def deformation(S, Hb, r, Ms, e, cols, identity, row=F_NEW):
     displacement gradient) into the 9 scratch rows from ``row``, from its gradient rows
     Hb[3 r + i, k nc + q], nc = len(cols)."""
     nc = len(cols)
-    for i in range(3):
-        for j in range(3):
-            d = identity if i == j else 0.0
-            for q in range(nc):
-                S[(row + 3 * i + j) * NQ + q] = d + (Hb[3 * r + i, q] * Ms[e, j, q]
-                                                       + Hb[3 * r + i, nc + q] * Ms[e, 3 + j, q]
-                                                       + Hb[3 * r + i, 2 * nc + q] * Ms[e, 6 + j, q])
+    for q in range(nc):               # one loop, nine outputs a pass: vectorised, not unrolled
+        for i in range(3):
+            h0 = Hb[3 * r + i, q]
+            h1 = Hb[3 * r + i, nc + q]
+            h2 = Hb[3 * r + i, 2 * nc + q]
+            for j in range(3):
+                d = identity if i == j else 0.0
+                S[(row + 3 * i + j) * NQ + q] = d + (h0 * Ms[e, j, q] + h1 * Ms[e, 3 + j, q]
+                                                     + h2 * Ms[e, 6 + j, q])
 
 
 @njit(cache=True, error_model="numpy")
@@ -234,9 +236,9 @@ def hooke_pair(S, Ms, w, e, cols, moduli):
 def to_block(S, Pb, r, cols):
     """The element's Pm rows into rows 3 r .. 3 r + 2 of the block (Pb[3 r + i, j nc + q])."""
     nc = len(cols)
-    for i in range(3):
-        for j in range(3):
-            for q in range(nc):
+    for q in range(nc):
+        for i in range(3):
+            for j in range(3):
                 Pb[3 * r + i, j * nc + q] = S[(PM + 3 * i + j) * NQ + q]
 
 
