@@ -257,12 +257,14 @@ def store_state(S, F, sigma, wint, k0, nq):
 
 @njit(cache=True, error_model="numpy")
 def _scratch(nn, nq, nc):
-    """A chunk's scratch: U, the gradient and Pm blocks (nc columns per direction), and the
-    point rows (the padding points at F_old = I)."""
+    """A chunk's scratch: U and the gradient block (left unset: the gather and the matrix
+    product write a block's rows in full before they are read), the Pm block (zeroed: a dead
+    element's rows are not written) with nc columns per direction, and the point rows, zeroed
+    (the padding points at F_old = I)."""
     S = np.zeros(ROWS * NQ)
     for q in range(nq, NQ):
         S[F_OLD * NQ + q] = 1.0; S[(F_OLD + 4) * NQ + q] = 1.0; S[(F_OLD + 8) * NQ + q] = 1.0
-    return np.zeros((3 * NB, nn)), np.zeros((3 * NB, 3 * nc)), np.zeros((3 * NB, 3 * nc)), S
+    return np.empty((3 * NB, nn)), np.empty((3 * NB, 3 * nc)), np.zeros((3 * NB, 3 * nc)), S
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -325,7 +327,7 @@ def elastic_pair_forces(elements, moduli, x, y, fe, nchunk):
     conn, Gm, GmT, Ms, w, nq, cols = elements
     for ch in prange(nchunk):
         U, Hb, Pb, S = _scratch(conn.shape[1], nq, len(cols))
-        Hy = np.zeros_like(Hb)
+        Hy = np.empty_like(Hb)
         for blk in range(lead_block(ch, nchunk), (conn.shape[0] + NB - 1) // NB, nchunk):
             e0, nb = block_gradients(U, Hy, y, conn, Gm, blk)
             block_gradients(U, Hb, x, conn, Gm, blk)
