@@ -88,20 +88,37 @@ def _column_moments(x, start, nodes, mass, free, c, k):
 
 
 @njit(cache=True)
-def blend(acc, start, nodes, mass, free, beta):
-    """acc (flat 3n, = f / m on free DOFs) <- M_s^-1 f, column by column, in place."""
+def blend(acc, start, nodes, mass, free, beta, multi):
+    """acc (flat 3n, = f / m on free DOFs) <- M_s^-1 f, column by column, in place, over the
+    columns ``multi`` of two nodes or more (a column of one keeps f / m); the three components
+    of a column in one pass over its nodes."""
     g = 1.0 / (1.0 + beta)
-    for c in range(start.shape[0] - 1):
-        if start[c + 1] - start[c] < 2:
-            continue
-        for k in range(3):
-            mt, s, _ = _column_moments(acc, start, nodes, mass, free, c, k)
-            if mt > 0.0:
-                ab = beta * s / mt
-                for j in range(start[c], start[c + 1]):
-                    i = 3 * nodes[j] + k
-                    if free[i] > 0.0:
-                        acc[i] = (acc[i] + ab) * g
+    for c in multi:
+        m0 = m1 = m2 = 0.0
+        s0 = s1 = s2 = 0.0
+        for j in range(start[c], start[c + 1]):
+            i = 3 * nodes[j]
+            m = mass[nodes[j]]
+            if free[i] > 0.0:
+                m0 += m
+                s0 += m * acc[i]
+            if free[i + 1] > 0.0:
+                m1 += m
+                s1 += m * acc[i + 1]
+            if free[i + 2] > 0.0:
+                m2 += m
+                s2 += m * acc[i + 2]
+        b0 = beta * s0 / m0 if m0 > 0.0 else 0.0
+        b1 = beta * s1 / m1 if m1 > 0.0 else 0.0
+        b2 = beta * s2 / m2 if m2 > 0.0 else 0.0
+        for j in range(start[c], start[c + 1]):
+            i = 3 * nodes[j]
+            if free[i] > 0.0:
+                acc[i] = (acc[i] + b0) * g
+            if free[i + 1] > 0.0:
+                acc[i + 1] = (acc[i + 1] + b1) * g
+            if free[i + 2] > 0.0:
+                acc[i + 2] = (acc[i + 2] + b2) * g
 
 
 @njit(cache=True)
@@ -163,7 +180,10 @@ class SelectiveMassScaling:
         self.beta = float(beta)
         self.start, self.nodes = columns(X, axis, tol, radial, nodes)
         sizes = np.diff(self.start)
-        self.n_columns = int((sizes > 1).sum())
+        multi = np.flatnonzero(sizes > 1)           # the columns a blend changes, in the
+        first = self.nodes[self.start[multi]]       # order of their first nodes (memory order)
+        self.multi = multi[np.argsort(first, kind="stable")].astype(np.int64)
+        self.n_columns = len(self.multi)
         self.column_of = np.empty(len(self.nodes), dtype=np.int64)
         self.column_of[self.nodes] = np.repeat(np.arange(len(sizes)), sizes)
 
@@ -174,7 +194,7 @@ class SelectiveMassScaling:
         return free * np.tile(self._mask, len(free) // 3)
 
     def blend(self, acc, node_mass, free):
-        blend(acc, self.start, self.nodes, node_mass, self._scaled(free), self.beta)
+        blend(acc, self.start, self.nodes, node_mass, self._scaled(free), self.beta, self.multi)
 
     def kinetic_energy(self, v, node_mass, free) -> float:
         fs = self._scaled(free)
