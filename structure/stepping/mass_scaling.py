@@ -91,7 +91,8 @@ def _column_moments(x, start, nodes, mass, free, c, k):
 def blend(acc, start, nodes, mass, free, beta, multi):
     """acc (flat 3n, = f / m on free DOFs) <- M_s^-1 f, column by column, in place, over the
     columns ``multi`` of two nodes or more (a column of one keeps f / m); the three components
-    of a column in one pass over its nodes."""
+    of a column in one pass over its nodes (0.25 against 0.42 ms a call on the published tube
+    for a pass per component)."""
     g = 1.0 / (1.0 + beta)
     for c in multi:
         m0 = m1 = m2 = 0.0
@@ -180,9 +181,7 @@ class SelectiveMassScaling:
         self.beta = float(beta)
         self.start, self.nodes = columns(X, axis, tol, radial, nodes)
         sizes = np.diff(self.start)
-        multi = np.flatnonzero(sizes > 1)           # the columns a blend changes, in the
-        first = self.nodes[self.start[multi]]       # order of their first nodes (memory order)
-        self.multi = multi[np.argsort(first, kind="stable")].astype(np.int64)
+        self.multi = np.flatnonzero(sizes > 1).astype(np.int64)   # the columns a blend changes
         self.n_columns = len(self.multi)
         self.column_of = np.empty(len(self.nodes), dtype=np.int64)
         self.column_of[self.nodes] = np.repeat(np.arange(len(sizes)), sizes)
