@@ -271,9 +271,9 @@ def _scratch(nn, nq, nc):
 def material_forces(material, elements, u, dt, F, sigma, hist, wint, fe, nchunk):
     """One element pass (module docstring) over the live elements. ``material`` = (id, params,
     the step's work: ``column_materials.material_points``); ``elements`` = (conn, Gm, Gm^T, Ms,
-    w, alive, nq, cols) of ``column_gradients`` and ``width``, read only; the arrays the pass writes (F, sigma, hist,
-    wint, fe) come on their own (a prange loop's writes to an array unpacked from a tuple are
-    lost in numba 0.68.1: docs/architecture.md)."""
+    w, alive, nq, cols) of ``column_gradients`` and ``width``, read only; the arrays the pass
+    writes (F, sigma, hist, wint, fe) come on their own (a prange loop's writes to an array
+    unpacked from a tuple are lost in numba 0.68.1: docs/architecture.md)."""
     mid, params, work = material
     conn, Gm, GmT, Ms, w, alive, nq, cols = elements
     ne, nn = conn.shape[0], conn.shape[1]
@@ -349,8 +349,9 @@ def run(c, u, dt, f_int) -> None:
 def element_pass(c, u, dt) -> None:
     """``material_forces`` over the elements of ``LargeDeformation`` ``c``."""
     material = (c.material_id, c.params, step_work(c.material_id, c.params, dt))
-    material_forces(material, (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp, c.cols), u, dt, c.F,
-                    c.sigma, c.hist, c.wint, c._fe, chunk_count(c.n_elements))
+    elements = (c.conn, c.Gm, c.GmT, c.Ms, c.wq, c.alive, c.n_qp, c.cols)
+    material_forces(material, elements, u, dt, c.F, c.sigma, c.hist, c.wint, c._fe,
+                    chunk_count(c.n_elements))
 
 
 stamp_with_materials(material_forces, column_materials)
