@@ -24,7 +24,7 @@ import time
 import numba
 import numpy as np
 
-from structure.materials.johnson_cook import JohnsonCook, update_batch
+from structure.materials.johnson_cook import N_HISTORY, JohnsonCook, update_batch
 
 GOAL = 2.0e6
 BASELINE_REV = "ec4455f"
@@ -58,7 +58,7 @@ def run(n: int, steps: int, plastic: bool, kernels: dict, seed: int = 0) -> dict
     rate = 1e3 if plastic else 1e-2
     L = np.ascontiguousarray(rate * dt * D + dt * W)
     sigma = np.zeros((n, 6))
-    hist = np.zeros((n, 4))
+    hist = np.zeros((n, N_HISTORY))       # an older kernel reads its first columns only
     F_old = np.ascontiguousarray(np.broadcast_to(np.eye(3), (n, 3, 3)))
     if plastic:   # one large step past yield (eps ~ 1 %) so that every timed step is plastic
         F_new = np.ascontiguousarray(np.eye(3) + 0.01 * D)

@@ -58,7 +58,8 @@ def test_johnson_return_is_consistent_at_first_yield_and_in_flow():
     for _ in range(2000):
         ep0 = 0.0 if rng.random() < 0.3 else 10 ** rng.uniform(-6, -1)
         dt = 10 ** rng.uniform(-9, -6)
-        h = np.array([ep0, 0.0, 0.0, 0.0 if rng.random() < 0.3 else 10 ** rng.uniform(-1, 4)])
+        h = np.array([ep0, 0.0, 0.0, 0.0 if rng.random() < 0.3 else 10 ** rng.uniform(-1, 4),
+                      AL.B * ep0 ** AL.n])
         n = rng.normal(size=3)
         n -= n.mean()
         n /= np.linalg.norm(n)
@@ -115,6 +116,19 @@ def test_johnson_plastic_work_non_negative_cyclic():
     assert (dw >= 0).all() and (dep >= 0).all()
     assert (dep > 0).sum() > 50                       # the path does yield, repeatedly
     assert np.all(von_mises(sig) <= closed_form(AL, hist[:, 0], np.maximum(hist[:, 3], 1)) * (1 + 1e-9))
+
+
+def test_johnson_kept_hardening_stress_follows_the_plastic_strain():
+    """The history's hardening stress (column 4, carried from step to step by series in the
+    return) stays B eps_p^n of the plastic strain beside it, over a cyclic path of 400 steps
+    and over the uniaxial pull of 300 steps at 1e3 /s (rtol 1e-13: round-off, not the series'
+    truncation)."""
+    F = random_path(400, 4e-3, seed=1)
+    _, hist = drive(AL.update, AL.params(), F, np.arange(len(F)) * 1e-6, AL.n_history)
+    _, _, pull, _ = uniaxial(AL, 1.0e3)
+    for h in (hist, pull):
+        assert (h[:, 0] > 0).sum() > 50
+        np.testing.assert_allclose(h[:, 4], AL.B * h[:, 0] ** AL.n, rtol=1e-13, atol=0)
 
 
 @pytest.mark.parametrize("field,value,match", [

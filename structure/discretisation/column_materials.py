@@ -6,9 +6,10 @@ rounded up to a multiple of 4, the padding points at F = I, sigma = 0, w = 0). T
 holds the row layout and each material's stage at all of an element's points, arranged as its
 physics allows:
 
-* **Johnson-Cook**: the elastic predictor (``johnson_cook.trial``) side by side, the radial
-  return (``johnson_cook.radial_return``) one point at a time, cheap where the trial stress stays
-  below the yield stress.
+* **Johnson-Cook**: the elastic predictor (``johnson_cook.trial``) side by side; the radial
+  return of the points that yield (``johnson_cook.newton_start``, ``newton_step``) in turns:
+  each round takes one Newton step of every point still going, so that the steps of
+  different points overlap in the processor (the steps of one point wait on one another).
 * **Mooney-Rivlin**: the stress of F_new side by side, with J^(-2/3) by Newton steps instead of
   pow (``mooney_rivlin.inverse_cube_root_squared``); a point outside their range again alone.
 * **Prony**: the rotation of the stress and of the branches' frame and the deviatoric rate in
@@ -32,6 +33,9 @@ NQ = 28                   # scratch row length: an element's points, padded (at 
 # dissipation (Prony), J, work, w P M^T, Prony's frame R - I and its rate / branch change
 F_NEW, F_OLD, PIOLA, SIGMA, QTR, JM, WORK, PM, FRAME, CF = 0, 9, 18, 27, 33, 34, 35, 36, 45, 54
 ROWS = 60
+# Johnson-Cook's Newton lanes, over Prony's rows: a point's state (d, lo, hi, the hardening's
+# and the log's references), its theta (-1: elastic) and whether its Newton is still going
+LANE, LANE_THETA, LANE_ON = FRAME, FRAME + 9, FRAME + 10
 
 
 @njit(cache=True, inline="always")
@@ -89,22 +93,91 @@ def material_points(mid, params, work, dt, S, hist, k0, nq, cols):
 
 @njit(cache=True, error_model="numpy")
 def johnson_cook_points(params, dt, S, hist, k0, nq, cols):
-    """Johnson-Cook at all of an element's points: the elastic predictor side by side, then the
-    radial return where a point yields."""
+    """Johnson-Cook at all of an element's points: the elastic predictor side by side; then
+    the radial return of the points that yield, their Newton steps taken in turns (one step of
+    each yielding point a round, rounds until all are done), so that the steps of different
+    points, independent of one another, overlap in the processor (one point's steps, each
+    waiting on the last, ran at about 150 ns a point: the return was a third of the pass)."""
     for q in range(len(cols)):
         a, qtr, jm = johnson_cook.trial(params, column9(S, F_NEW, q), column9(S, F_OLD, q),
                                         column6(S, SIGMA, q))
         put6(S, SIGMA, q, a)
         S[QTR * NQ + q] = qtr
         S[JM * NQ + q] = jm
+    left = _newton_starts(params, dt, S, hist, k0, nq)
+    per_rate = johnson_cook.rate_factor(params, dt)
+    for _ in range(60):
+        if left == 0:
+            break
+        for q in range(nq):
+            if S[LANE_ON * NQ + q] != 0.0:
+                done, state = johnson_cook.newton_step(params, per_rate, S[QTR * NQ + q],
+                                                       hist[k0 + q, 0], S[LANE_THETA * NQ + q],
+                                                       _lane(S, q))
+                _put_lane(S, q, state)
+                if done:
+                    S[LANE_ON * NQ + q] = 0.0
+                    left -= 1
+    for q in range(nq):
+        if S[LANE_THETA * NQ + q] >= 0.0:
+            _plastic_point(params, dt, S, hist, k0 + q, q)
+
+
+@njit(cache=True, error_model="numpy")
+def _newton_starts(params, dt, S, hist, k0, nq):
+    """Each point's yield check: an elastic one's history (plastic rate 0) and theta -1 into
+    its lane, a yielding one's theta and Newton start; returns the yielding points' count."""
+    n = 0
     for q in range(nq):
         k = k0 + q
-        f, h = johnson_cook.radial_return(params, dt, S[QTR * NQ + q], S[JM * NQ + q],
-                                          (hist[k, 0], hist[k, 1], hist[k, 2], hist[k, 3]))
-        for i in range(4):
-            hist[k, i] = h[i]
-        if f != 1.0:
-            put6(S, SIGMA, q, johnson_cook.scale_deviator(column6(S, SIGMA, q), f))
+        h = _history(hist, k)
+        theta = johnson_cook.yield_softening(params, S[QTR * NQ + q], h)
+        S[LANE_THETA * NQ + q] = theta
+        S[LANE_ON * NQ + q] = 0.0
+        if theta < 0.0:
+            hist[k, 3] = 0.0
+            continue
+        _put_lane(S, q, johnson_cook.newton_start(params, S[QTR * NQ + q], h[0], h[4], theta,
+                                                  h[3] * dt))
+        S[LANE_ON * NQ + q] = 1.0
+        n += 1
+    return n
+
+
+@njit(cache=True, inline="always")
+def _history(hist, k):
+    return (hist[k, 0], hist[k, 1], hist[k, 2], hist[k, 3], hist[k, 4])
+
+
+@njit(cache=True, error_model="numpy")
+def _plastic_point(params, dt, S, hist, k, q):
+    """A yielding point's new history and stress from the increment its Newton found."""
+    h = _history(hist, k)
+    d = S[LANE * NQ + q]
+    hard = (S[(LANE + 3) * NQ + q], S[(LANE + 4) * NQ + q], S[(LANE + 5) * NQ + q])
+    f, hn = johnson_cook.plastic_history(params, dt, S[QTR * NQ + q], S[JM * NQ + q], h, d,
+                                         johnson_cook.hardening(params, h[0], d, hard))
+    hist[k, 0] = hn[0]; hist[k, 1] = hn[1]; hist[k, 2] = hn[2]; hist[k, 3] = hn[3]
+    hist[k, 4] = hn[4]
+    put6(S, SIGMA, q, johnson_cook.scale_deviator(column6(S, SIGMA, q), f))
+
+
+@njit(cache=True, inline="always")
+def _lane(S, q):
+    """The Newton state of point q (``johnson_cook.newton_start``) from its lane rows."""
+    r = LANE * NQ + q
+    return (S[r], S[r + NQ], S[r + 2 * NQ], (S[r + 3 * NQ], S[r + 4 * NQ], S[r + 5 * NQ]),
+            (S[r + 6 * NQ], S[r + 7 * NQ], S[r + 8 * NQ]))
+
+
+@njit(cache=True, inline="always")
+def _put_lane(S, q, state):
+    """Point q's Newton state into its lane rows."""
+    r = LANE * NQ + q
+    d, lo, hi, hard, log_rate = state
+    S[r] = d; S[r + NQ] = lo; S[r + 2 * NQ] = hi
+    S[r + 3 * NQ] = hard[0]; S[r + 4 * NQ] = hard[1]; S[r + 5 * NQ] = hard[2]
+    S[r + 6 * NQ] = log_rate[0]; S[r + 7 * NQ] = log_rate[1]; S[r + 8 * NQ] = log_rate[2]
 
 
 @njit(cache=True, error_model="numpy")

@@ -22,13 +22,18 @@ dT = taylor_quinney * dW_p / (rho cp) (W_p and rho per reference volume), and th
 the step uses T from the start of the step (staggered). T_melt = 775 K and cp = 875 J/(kg K) are
 **assumed** handbook values for 2024.
 
-hist layout (n_history = 4):
+hist layout (n_history = 5):
     0  equivalent plastic strain eps_p (-)
     1  plastic work density W_p = sum J q d (J/m^3 of reference volume, >= 0, all dissipated
        as heat)
     2  temperature rise above T_room (K); stays 0 when isothermal
     3  equivalent plastic strain rate of the last step (1/s)
-params layout: G, K, A, B, n, C, eps_dot0, m, T_room, T_melt, taylor_quinney, rho, cp.
+    4  hardening stress B eps_p^n (Pa), kept with eps_p so that a point above A is checked
+       against its yield stress without a pow; the return's Newton steps take the hardening and
+       the log of the rate by series from the step's first evaluation (``hardening``,
+       ``_log_rate``): one pow and one log a yielding point, not five
+params layout: G, K, A, B, n, C, eps_dot0, m, T_room, T_melt, taylor_quinney, rho, cp, and the
+binomial series' coefficients (n - k) / (k + 1), k = 1 .. 4 (``_binomial``).
 """
 from __future__ import annotations
 
@@ -42,7 +47,7 @@ from meshes.validation import number
 
 from .material_point import IsotropicElastic, hooke_increment, hughes_winget, point_kernels, rotated, rows9
 
-N_HISTORY = 4
+N_HISTORY = 5
 _OWNER = "JohnsonCook"
 
 
@@ -94,37 +99,71 @@ class JohnsonCook(IsotropicElastic):
         return N_HISTORY
 
     def params(self) -> np.ndarray:
-        return np.array([self.shear_modulus(), self.bulk_modulus(), self.A, self.B, self.n, self.C,
+        n = self.n
+        return np.array([self.shear_modulus(), self.bulk_modulus(), self.A, self.B, n, self.C,
                          self.eps_dot0, self.m, self.T_room, self.T_melt, self.taylor_quinney,
-                         self.rho, self.cp], dtype=np.float64)
+                         self.rho, self.cp, (n - 1.0) / 2.0, (n - 2.0) / 3.0, (n - 3.0) / 4.0,
+                         (n - 4.0) / 5.0], dtype=np.float64)
+
+
+SERIES = 1e-3             # a step of relative size below this is taken by series, not pow/log
+BINOMIAL = 13             # params[13:17]: the binomial series' coefficients (n - k) / (k + 1)
 
 
 @njit(cache=True, inline="always")
-def _hardening(p, ep0, bp0, d):
-    """B (ep0 + d)^n from bp0 = B ep0^n: for d < 1e-3 ep0 the binomial series of
-    (1 + d/ep0)^n to its x^5 term (the rest is below 1e-18 of it: round-off, and no pow),
-    else the pow itself."""
-    n = p[4]
-    if d < 1e-3 * ep0:
-        x = d / ep0
-        return bp0 * (1.0 + n * x * (1.0 + (n - 1.0) / 2.0 * x * (1.0 + (n - 2.0) / 3.0 * x * (
-            1.0 + (n - 3.0) / 4.0 * x * (1.0 + (n - 4.0) / 5.0 * x)))))
-    return p[3] * (ep0 + d) ** n
+def _binomial(p, x):
+    """(1 + x)^n for |x| < SERIES: the binomial series to its x^5 term (the rest is below
+    1e-18 of it: round-off, and no pow), its coefficients from ``params``."""
+    c = BINOMIAL
+    return 1.0 + p[4] * x * (1.0 + p[c] * x * (1.0 + p[c + 1] * x * (
+        1.0 + p[c + 2] * x * (1.0 + p[c + 3] * x))))
+
+
+@njit(cache=True, inline="always")
+def _log1p(x):
+    """ln(1 + x) for |x| < SERIES: the series to its x^5 term (the rest is below 2e-19)."""
+    return x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * 0.2))))
+
+
+@njit(cache=True, inline="always")
+def hardening(p, ep, d, ref):
+    """B (ep + d)^n from ``ref`` = (d_r, B (ep + d_r)^n, 1 / (ep + d_r) or 0), the hardening
+    at an increment d_r already known: by ``_binomial`` where d is within SERIES of d_r
+    relative to ep + d_r, else the pow itself."""
+    if abs(d - ref[0]) < SERIES * (ep + ref[0]):
+        return ref[1] * _binomial(p, (d - ref[0]) * ref[2])
+    return p[3] * (ep + d) ** p[4]
+
+
+@njit(cache=True, inline="always")
+def _log_rate(rate, d, ref):
+    """ln(rate) at increment d, rate > 1, from ``ref`` = (d_r, ln rate_r, 1 / d_r) (d_r = 0:
+    none yet): by ``_log1p`` where d is within SERIES of d_r relative to it, else the log."""
+    if abs(d - ref[0]) < SERIES * ref[0]:
+        return ref[1] + _log1p((d - ref[0]) * ref[2])
+    return math.log(rate)
 
 
 @njit(cache=True)
-def _flow(p, ep0, bp0, d, dt, theta):
-    """Flow stress at ep0 + d and its derivative with respect to the plastic increment d
-    (d > 0), bp0 = B ep0^n."""
+def _flow(p, ep, d, per_rate, theta, hard, log_rate):
+    """Flow stress at ep + d and its derivative with respect to the plastic increment d (d > 0;
+    ``per_rate`` = 1 / (dt eps_dot0), 0 for dt = 0), and the references for the next
+    evaluation (``hardening``'s, ``_log_rate``'s): a Newton step moves d little, so only the
+    first evaluation of a point pays for a pow and a log, and each pays one division for
+    1 / d and 1 / (ep + d)."""
     C = p[5]
-    bp = _hardening(p, ep0, bp0, d)
+    bp = hardening(p, ep, d, hard)
     h = p[2] + bp
-    dh = p[4] * bp / (ep0 + d)
-    rate = d / (dt * p[6]) if dt > 0.0 else 0.0
+    r = 1.0 / (d * (ep + d))
+    inv_d = (ep + d) * r
+    inv_b = d * r
+    dh = p[4] * bp * inv_b
+    rate = d * per_rate
     if rate > 1.0:
-        r = 1.0 + C * math.log(rate)
-        return h * r * theta, (dh * r + h * C / d) * theta
-    return h * theta, dh * theta
+        lr = _log_rate(rate, d, log_rate)
+        f = 1.0 + C * lr
+        return h * f * theta, (dh * f + h * C * inv_d) * theta, (d, bp, inv_b), (d, lr, inv_d)
+    return h * theta, dh * theta, (d, bp, inv_b), log_rate
 
 
 @njit(cache=True, inline="always")
@@ -143,59 +182,99 @@ def trial(params, fn, fo, s):
 
 @njit(cache=True, inline="always")
 def radial_return(params, dt, qtr, jm, h):
-    """The plastic corrector at one point, from its history h = (eps_p, W_p, dT, rate) (a
-    tuple: no array views in the element loop): (f, new history), f the factor that scales the
-    trial deviator (sigma = mean + f s_tr; 1 where the point stays elastic)."""
-    G = params[0]
-    ep = h[0]
+    """The plastic corrector at one point, from its history h = (eps_p, W_p, dT, rate, B eps_p^n)
+    (a tuple: no array views in the element loop): (f, new history), f the factor that scales
+    the trial deviator (sigma = mean + f s_tr; 1 where the point stays elastic)."""
+    theta = yield_softening(params, qtr, h)
+    if theta < 0.0:
+        return 1.0, elastic_history(h)
+    d, bp = _plastic_increment(params, dt, qtr, h[0], h[4], theta, h[3] * dt)
+    return plastic_history(params, dt, qtr, jm, h, d, bp)
+
+
+@njit(cache=True, inline="always")
+def yield_softening(params, qtr, h):
+    """The thermal factor theta = 1 - T*^m of a point whose trial stress q_tr is above its
+    yield stress (A + B eps_p^n) theta, -1 where it stays elastic. The same values as the
+    general expressions, without their pow where the base is 0 (unheated: theta = 1)."""
     if qtr <= params[2] and h[2] == 0.0:       # below A and unheated: elastic, no pow needed
-        return 1.0, (ep, h[1], h[2], 0.0)
-    # the same values as the general expressions, without their pow where the base is 0
-    # (isothermal or unheated: theta = 1 - 0^m = 1; virgin point: B 0^n = 0)
+        return -1.0
     theta = 1.0
     if h[2] != 0.0:
         tstar = min(max(h[2] / (params[9] - params[8]), 0.0), 1.0)
         theta = 1.0 - tstar ** params[7]
-    bp0 = params[3] * ep ** params[4] if ep != 0.0 else 0.0
-    if qtr <= (params[2] + bp0) * theta:
-        return 1.0, (ep, h[1], h[2], 0.0)
-    d = _plastic_increment(params, dt, qtr, ep, bp0, theta, h[3] * dt)
-    qn = qtr - 3.0 * G * d
+    return theta if qtr > (params[2] + h[4]) * theta else -1.0
+
+
+@njit(cache=True, inline="always")
+def elastic_history(h):
+    """The history after an elastic step: the plastic rate 0, the rest as it was."""
+    return (h[0], h[1], h[2], 0.0, h[4])
+
+
+@njit(cache=True, inline="always")
+def plastic_history(params, dt, qtr, jm, h, d, bp):
+    """(f, new history) after the plastic increment d, bp = B (eps_p + d)^n: f = q / q_tr, the
+    plastic work J q d per reference volume and its Taylor-Quinney share as heat."""
+    qn = qtr - 3.0 * params[0] * d
     dw = jm * qn * d             # per reference volume: J sigma : D_p dt
     heat = params[10] * dw / (params[11] * params[12]) if params[10] > 0.0 else 0.0
-    return qn / qtr, (ep + d, h[1] + dw, h[2] + heat, d / dt if dt > 0.0 else 0.0)
+    return qn / qtr, (h[0] + d, h[1] + dw, h[2] + heat, d / dt if dt > 0.0 else 0.0, bp)
+
+
+@njit(cache=True, inline="always")
+def rate_factor(params, dt):
+    """1 / (dt eps_dot0), the plastic rate's scale of an increment; 0 for dt = 0."""
+    return 1.0 / (dt * params[6]) if dt > 0.0 else 0.0
 
 
 @njit(cache=True)
 def _plastic_increment(params, dt, qtr, ep, bp0, theta, d):
-    """Bracketed Newton on g(d) = qtr - 3 G d - sigma_y(ep + d, d/dt) (g decreasing, g(hi) <= 0),
-    warm-started at ``d`` (the previous step's plastic rate times dt: a continuing flow barely
-    changes it). Stops when |g| is below 1e-11 q_tr, the bracket has closed, or a Newton step
-    moves d by under 1e-7 d and the stress 3 G d by under 1e-9 q_tr: the step's own error,
-    quadratic in it, is then below the residual test's (and that saves its evaluation). Both
-    bounds: near a virgin point the hardening slope n B ep^(n-1) is unbounded, so a step small
-    in stress alone can still be far from the root."""
-    G = params[0]
-    lo = 0.0
-    hi = (qtr - (params[2] + bp0) * theta) / (3.0 * G)
+    """(d, B (ep + d)^n) by the bracketed Newton of ``newton_start`` and ``newton_step``."""
+    per_rate = rate_factor(params, dt)
+    state = newton_start(params, qtr, ep, bp0, theta, d)
+    for _ in range(60):
+        done, state = newton_step(params, per_rate, qtr, ep, theta, state)
+        if done:
+            break
+    return state[0], hardening(params, ep, state[0], state[3])
+
+
+@njit(cache=True, inline="always")
+def newton_start(params, qtr, ep, bp0, theta, d):
+    """The start of the bracketed Newton on g(d) = qtr - 3 G d - sigma_y(ep + d, d/dt) (g
+    decreasing, g(hi) <= 0): the state (d, lo, hi, hardening reference, log reference), warm
+    at ``d`` (the previous step's plastic rate times dt: a continuing flow barely changes it)."""
+    hi = (qtr - (params[2] + bp0) * theta) / (3.0 * params[0])
     if not 0.0 < d < hi:
         d = hi
-    for _ in range(60):
-        sy, dsy = _flow(params, ep, bp0, d, dt, theta)
-        g = qtr - 3.0 * G * d - sy
-        if g > 0.0:
-            lo = d
-        else:
-            hi = d
-        if abs(g) <= 1e-11 * qtr or hi - lo <= 1e-16 * hi:
-            break
-        dn = d + g / (3.0 * G + dsy)
-        if dn <= lo or dn >= hi:
-            dn = 0.5 * (lo + hi)
-        elif abs(dn - d) <= 1e-7 * d and 3.0 * G * abs(dn - d) <= 1e-9 * qtr:
-            return dn
-        d = dn
-    return d
+    return d, 0.0, hi, (0.0, bp0, 1.0 / ep if ep > 0.0 else 0.0), (0.0, 0.0, 0.0)
+
+
+@njit(cache=True, inline="always")
+def newton_step(params, per_rate, qtr, ep, theta, state):
+    """One step of the bracketed Newton: (done, state), d = state[0] the increment when done.
+    Done when |g| is below 1e-11 q_tr, the bracket has closed, or a Newton step moves d by
+    under 1e-7 d and the stress 3 G d by under 1e-9 q_tr: the step's own error, quadratic in
+    it, is then below the residual test's (and that saves its evaluation). Both bounds: near a
+    virgin point the hardening slope n B ep^(n-1) is unbounded, so a step small in stress
+    alone can still be far from the root."""
+    G = params[0]
+    d, lo, hi, hard, log_rate = state
+    sy, dsy, hard, log_rate = _flow(params, ep, d, per_rate, theta, hard, log_rate)
+    g = qtr - 3.0 * G * d - sy
+    if g > 0.0:
+        lo = d
+    else:
+        hi = d
+    if abs(g) <= 1e-11 * qtr or hi - lo <= 1e-16 * hi:
+        return True, (d, lo, hi, hard, log_rate)
+    dn = d + g / (3.0 * G + dsy)
+    if dn <= lo or dn >= hi:
+        dn = 0.5 * (lo + hi)
+    elif abs(dn - d) <= 1e-7 * d and 3.0 * G * abs(dn - d) <= 1e-9 * qtr:
+        return True, (dn, lo, hi, hard, log_rate)
+    return False, (dn, lo, hi, hard, log_rate)
 
 
 @njit(cache=True, inline="always")
@@ -212,12 +291,12 @@ def update(params, F_new, F_old, dt, sigma, hist):
     ``radial_return``; see the module docstring."""
     a, qtr, jm = trial(params, rows9(F_new), rows9(F_old),
                        (sigma[0], sigma[1], sigma[2], sigma[3], sigma[4], sigma[5]))
-    f, h = radial_return(params, dt, qtr, jm, (hist[0], hist[1], hist[2], hist[3]))
+    f, h = radial_return(params, dt, qtr, jm, (hist[0], hist[1], hist[2], hist[3], hist[4]))
     if f != 1.0:
         a = scale_deviator(a, f)
     for i in range(6):
         sigma[i] = a[i]
-    for i in range(4):
+    for i in range(N_HISTORY):
         hist[i] = h[i]
 
 
