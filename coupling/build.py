@@ -16,7 +16,7 @@ from projectile.state import ParticleState
 
 from .clamps import clamp_supports, frees_border
 from .config import CaseConfig
-from .contact import ContactSurface
+from .contact import ContactSurface, total_force
 from .fe_target import StructureTarget
 from .rigid_wall import RigidWall
 from .target import Target
@@ -194,6 +194,7 @@ def warm_contact():
     px = np.array([[0.2, 0.2, 0.01]])
     ContactSurface(nodes, np.array([[0, 1, 2]]), 0.05).penalty(px, np.zeros_like(px), np.ones(1),
                                                                np.ones(1), 0.1)
+    total_force(px)
     return time.perf_counter() - t0
 
 

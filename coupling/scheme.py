@@ -33,7 +33,7 @@ import numpy as np
 
 from .config import ContactConfig
 from . import step_plan
-from .contact import ContactResult, ContactSurface
+from .contact import ContactResult, ContactSurface, total_force
 from .target import Target
 
 
@@ -148,8 +148,8 @@ class PartitionedScheme:
 
     def _account(self, s, dt):
         c, t = s.contact, self.solver.state.t
-        f = c.node_force.sum(axis=0)
-        s.force_balance_N = max(s.force_balance_N, float(np.abs(c.particle_force.sum(axis=0) + f).max()))
+        f = total_force(c.node_force)
+        s.force_balance_N = max(s.force_balance_N, float(np.abs(total_force(c.particle_force) + f).max()))
         s.impulse += 0.5 * dt * (s.force + f)
         s.force = f
         s.dt = dt

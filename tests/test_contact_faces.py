@@ -7,7 +7,7 @@ import numpy as np
 from helpers import COARSE_PC_PLATE, box_mesh
 
 from coupling.config import load_case
-from coupling.contact import ContactSurface
+from coupling.contact import ContactSurface, total_force
 from coupling.face_triangles import triangulate
 from coupling.fe_target import StructureTarget
 from coupling.run import run_case
@@ -178,3 +178,16 @@ def test_contact_creates_no_energy_on_an_eroding_plate(tmp_path):
     print(f"min contact energy {h['contact_energy_J'].min() / ke0:.2%} of the bird's kinetic energy")
     assert s["punctured"] is True
     assert h["contact_energy_J"].min() >= -0.01 * ke0
+
+
+def test_total_force_is_numpys_row_sum_bit_for_bit():
+    """The scheme's force totals (``total_force``) take the rows in numpy's order: the same bits
+    as ``f.sum(axis=0)`` (so the force balance and impulse figures do not move), on forces of
+    mixed signs and magnitudes where another order would round differently."""
+    rng = np.random.default_rng(5)
+    for n in (1, 7, 15872):
+        f = rng.normal(size=(n, 3)) * 10.0 ** rng.uniform(-6, 6, size=(n, 1))
+        np.testing.assert_array_equal(total_force(f), f.sum(axis=0))
+    f = rng.normal(size=(20000, 3)) * 10.0 ** rng.uniform(-6, 6, size=(20000, 1))
+    assert not np.array_equal(f[::-1].sum(axis=0), f.sum(axis=0))   # the order shows in the bits
+
