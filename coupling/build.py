@@ -16,10 +16,11 @@ from projectile.state import ParticleState
 
 from .clamps import clamp_supports, frees_border
 from .config import CaseConfig
-from .contact import ContactSurface, total_force
+from .contact import ContactSurface
 from .fe_target import StructureTarget
 from .rigid_wall import RigidWall
 from .target import Target
+from .scheme import total_force
 
 
 def build_target(cfg: CaseConfig) -> Target:

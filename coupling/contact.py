@@ -40,22 +40,6 @@ from numba import njit
 
 from .face_triangles import triangulate
 
-@njit(cache=True)
-def total_force(f) -> np.ndarray:
-    """The sum of the per-point forces f (n, 3) [N], row by row: numpy's own order for
-    ``f.sum(axis=0)`` (the same bits), at about a twentieth of its time (numpy reduces the
-    three-number rows one at a time through its general loop: 0.35 ms for 15 872 particles,
-    twice a step)."""
-    a = 0.0
-    b = 0.0
-    c = 0.0
-    for i in range(f.shape[0]):
-        a += f[i, 0]
-        b += f[i, 1]
-        c += f[i, 2]
-    return np.array([a, b, c])
-
-
 @dataclass
 class ContactResult:
     """Forces on particles (n, 3) and nodes (n_nodes, 3) [N]; per particle the triangle hit (-1:

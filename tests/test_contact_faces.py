@@ -7,7 +7,8 @@ import numpy as np
 from helpers import COARSE_PC_PLATE, box_mesh
 
 from coupling.config import load_case
-from coupling.contact import ContactSurface, total_force
+from coupling.contact import ContactSurface
+from coupling.scheme import total_force
 from coupling.face_triangles import triangulate
 from coupling.fe_target import StructureTarget
 from coupling.run import run_case
