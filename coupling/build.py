@@ -19,8 +19,8 @@ from .config import CaseConfig
 from .contact import ContactSurface
 from .fe_target import StructureTarget
 from .rigid_wall import RigidWall
-from .target import Target
 from .scheme import total_force
+from .target import Target
 
 
 def build_target(cfg: CaseConfig) -> Target:

@@ -191,4 +191,3 @@ def test_total_force_is_numpys_row_sum_bit_for_bit():
         np.testing.assert_array_equal(total_force(f), f.sum(axis=0))
     f = rng.normal(size=(20000, 3)) * 10.0 ** rng.uniform(-6, 6, size=(20000, 1))
     assert not np.array_equal(f[::-1].sum(axis=0), f.sum(axis=0))   # the order shows in the bits
-

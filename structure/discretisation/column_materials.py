@@ -146,6 +146,7 @@ def _newton_starts(params, dt, S, hist, k0, nq):
 
 @njit(cache=True, inline="always")
 def _history(hist, k):
+    """Point k's Johnson-Cook history as a tuple (``johnson_cook.radial_return``'s h)."""
     return (hist[k, 0], hist[k, 1], hist[k, 2], hist[k, 3], hist[k, 4])
 
 
