@@ -18,8 +18,9 @@ so that the compiler vectorises it:
   one scratch array with rows a fixed length apart, so it sees the rows do not overlap);
 * **the material** (``column_materials``): the parts of its update without a history side by
   side too (Johnson-Cook's elastic predictor; Prony's rotations; Mooney-Rivlin's stress), the
-  rest one point at a time (Johnson-Cook's radial return, cheap below the yield stress; Prony's
-  branch recursion, over the history in place).
+  rest point by point (Johnson-Cook's radial return, only where a point yields, its Newton
+  steps taken in rounds over those points; Prony's branch recursion, over the history in
+  place).
 
 The blocks are dealt to the chunks of a prange in turn, so that a yielding region, where the
 return costs most, is shared by the threads, and each of T threads gets every T-th block
